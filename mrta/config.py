@@ -27,6 +27,8 @@ INSERTION_RULES = ("append", "cheapest")
 REWARD_SHAPES = ("gaussian", "triangular", "log_gaussian")
 LEARNER_SCOPES = ("centralized", "per_auctioneer")
 BACKENDS = ("kinematic", "physics")
+OBSTACLE_KINDS = ("box", "cylinder")
+AVOIDANCE_METHODS = ("none", "orca")
 
 
 class ConfigError(MrtaError, ValueError):
@@ -55,9 +57,39 @@ class TeamConfig:
 
 
 @dataclass(frozen=True)
+class ObstacleShape:
+    """One listed obstacle: a box (``length`` x ``width`` m, rotated by ``yaw`` rad) or a
+    cylinder (``radius`` m), centred at (``x``, ``y``) m, ``height`` m tall."""
+
+    kind: str = _f("box", choices=OBSTACLE_KINDS)
+    x: float = _f(0.0, doc="centre x, m")
+    y: float = _f(0.0, doc="centre y, m")
+    length: float = _f(1.0, lo=0.0, lo_open=True, doc="box: extent along its yawed x axis, m")
+    width: float = _f(1.0, lo=0.0, lo_open=True, doc="box: extent along its yawed y axis, m")
+    radius: float = _f(0.5, lo=0.0, lo_open=True, doc="cylinder: radius, m")
+    yaw: float = _f(0.0, doc="box: rotation about z, rad")
+    height: float = _f(0.5, lo=0.0, lo_open=True, doc="m (drawing and physics only)")
+
+
+@dataclass(frozen=True)
+class ObstaclesConfig:
+    """Static obstacles: listed ``shapes`` plus, with ``density`` > 0, boxes and cylinders
+    generated from the experiment seed (one map per experiment)."""
+
+    shapes: list[ObstacleShape] = _f([], doc="listed obstacles")
+    density: float = _f(0.0, lo=0.0, hi=0.4, doc="generated: fraction of the arena area covered")
+    size_min: float = _f(0.5, lo=0.0, lo_open=True, doc="generated: smallest side / diameter, m")
+    size_max: float = _f(3.0, lo=0.0, lo_open=True, doc="generated: largest side / diameter, m")
+    margin: float = _f(0.15, lo=0.0, doc="planning inflation beyond robot.radius, m")
+    clearance: float = _f(0.6, lo=0.0, lo_open=True,
+                          doc="least distance from a target or start pose to an obstacle, m")
+
+
+@dataclass(frozen=True)
 class ArenaConfig:
     size: float = _f(50.0, lo=0.0, lo_open=True, doc="side of the square arena, m")
     walls: bool = _f(False, doc="physics: build walls around the arena")
+    obstacles: ObstaclesConfig = field(default_factory=ObstaclesConfig)
 
 
 @dataclass(frozen=True)
@@ -67,6 +99,9 @@ class RobotConfig:
     speed: float = _f(1.0, lo=0.0, lo_open=True, doc="nominal speed, m/s")
     turn_rate: float = _f(1.0, lo=0.0, lo_open=True, doc="nominal turn-in-place rate, rad/s")
     count_rotation: bool = _f(True, doc="estimator counts turn-in-place time")
+    radius: float = _f(0.25, lo=0.0, lo_open=True,
+                       doc="footprint radius, m (obstacle inflation, avoidance, spacing)")
+    knows_map: bool = _f(True, doc="bids on the planned path (false: the straight line)")
 
 
 @dataclass(frozen=True)
@@ -118,6 +153,8 @@ class PhysicsConfig:
     urdf: str = _f("models/diffbot.urdf", doc="robot model, relative to the project root or absolute")
     arrival_tolerance: float = _f(0.15, lo=0.0, lo_open=True, doc="m")
     robot_collisions: bool = _f(False, doc="robots collide with each other")
+    avoidance: str = _f("none", choices=AVOIDANCE_METHODS,
+                        doc="local robot-robot avoidance: none or orca (pyrvo)")
     stall_time: float = _f(20.0, lo=0.0, lo_open=True, doc="s without progress -> failed")
     time_cap_factor: float = _f(10.0, lo=1.0, doc="episode cap = factor * last announcement time")
     gui: bool = _f(False, doc="open the PyBullet GUI (needs a display)")
@@ -192,6 +229,8 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
         (inner,) = typing.get_args(tp)
         if not isinstance(value, list):
             raise ConfigError(f"{where}: expected {_type_name(tp)}, got {_show(value)}")
+        if dataclasses.is_dataclass(inner):
+            return [_build(inner, v, f"{where}[{i}]") for i, v in enumerate(value)]  # type: ignore[arg-type]
         return [_coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value)]
     if tp is bool:
         if not isinstance(value, bool):
@@ -278,6 +317,7 @@ def _cross_checks(cfg: Config) -> None:
         raise ConfigError(f"learning.initial_theta: expected a value in [learning.theta_min, "
                           f"learning.theta_max] = [{lr.theta_min:g}, {lr.theta_max:g}], "
                           f"got {lr.initial_theta:g}")
+    _check_obstacles(cfg)
     ex = cfg.experiment
     for key in ("mus", "n_poor", "strategies"):
         items = getattr(ex, key)
@@ -295,6 +335,21 @@ def _cross_checks(cfg: Config) -> None:
     bad_mu = [m for m in ex.mus if m <= 0]
     if bad_mu:
         raise ConfigError(f"experiment.mus: expected factors > 0, got {bad_mu[0]:g}")
+
+
+def _check_obstacles(cfg: Config) -> None:
+    ob, size = cfg.arena.obstacles, cfg.arena.size
+    if ob.size_min > ob.size_max:
+        raise ConfigError(f"arena.obstacles.size_min: expected a value <= "
+                          f"arena.obstacles.size_max ({ob.size_max:g}), got {ob.size_min:g}")
+    inflate = cfg.robot.radius + ob.margin
+    if ob.clearance <= inflate:
+        raise ConfigError(f"arena.obstacles.clearance: expected a value > robot.radius + "
+                          f"arena.obstacles.margin ({inflate:g} m), got {ob.clearance:g}")
+    for i, sh in enumerate(ob.shapes):
+        if not (0.0 <= sh.x <= size and 0.0 <= sh.y <= size):
+            raise ConfigError(f"arena.obstacles.shapes[{i}]: expected a centre inside the arena "
+                              f"[0, {size:g}] m, got ({sh.x:g}, {sh.y:g})")
 
 
 def config_from_dict(data: Any, source: str = "<dict>") -> Config:

@@ -19,6 +19,7 @@ from mrta.auction.auctioneer import choose_winner, robots_in_range
 from mrta.auction.plan import Bid, RobotPlan
 from mrta.auction.strategies import Strategy, make_strategy
 from mrta.config import Config
+from mrta.estimator import leg_model
 from mrta.learning.bank import LearnerBank
 from mrta.motion.base import Completion, Event, Failure, MotionBackend, Task
 from mrta.observers import AuctionRecord, CompletionRecord, EpisodeObserver, EpisodeStart
@@ -68,8 +69,9 @@ class _Engine:
         self.cfg, self.scenario, self.strategy, self.backend = cfg, scenario, strategy, backend
         self.bank, self.observers = bank, list(observers)
         self.n = team.n_robots
-        motion = scenario.world(cfg).motion
-        self.plans = [RobotPlan(motion) for _ in range(self.n)]
+        spec = scenario.world(cfg)
+        leg = leg_model(spec.world, spec.knows_map)
+        self.plans = [RobotPlan(spec.motion, leg) for _ in range(self.n)]
         self.alive = [True] * self.n
         self.busy_since: list[float | None] = [None] * self.n
         self.robot_costs = [0.0] * self.n

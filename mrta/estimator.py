@@ -9,9 +9,13 @@ bid is exactly what the kinematic backend executes.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Protocol
 
 from mrta.motion.base import MotionParams
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mrta.world import World
 
 TWO_PI = 2.0 * math.pi
 
@@ -74,3 +78,53 @@ def remaining_leg_time(
     if math.hypot(tx - x, ty - y) <= arrival_tolerance:
         return dwell_left
     return leg_time(x, y, yaw, tx, ty, dwell_left, motion)[0]
+
+
+def path_time(x: float, y: float, yaw: float, path: Sequence[tuple[float, float]], dwell: float,
+              motion: MotionParams) -> tuple[float, float]:
+    """Nominal time (s) of a leg that follows ``path`` (waypoints (x, y) m after the start,
+    ending at the target) from pose (x, y, yaw): at each waypoint turn in place toward the
+    next one (when rotation is counted), drive straight, then dwell at the end.
+
+    Returns ``(seconds, arrival_yaw)`` (rad: heading of the last non-empty segment).
+    """
+    drive = turn = 0.0
+    for wx, wy in path:
+        dx, dy = wx - x, wy - y
+        d = math.hypot(dx, dy)
+        if d < 1e-9:
+            continue
+        bearing = math.atan2(dy, dx)
+        drive += d
+        turn += abs((bearing - yaw + math.pi) % TWO_PI - math.pi)
+        x, y, yaw = wx, wy, bearing
+    t = drive / motion.speed + dwell
+    if motion.count_rotation:
+        t += turn / motion.turn_rate
+    return t, yaw
+
+
+class LegModel(Protocol):
+    """Signature of :func:`leg_time`: what a bidder uses to price one leg."""
+
+    def __call__(self, x: float, y: float, yaw: float, tx: float, ty: float, dwell: float,
+                 motion: MotionParams) -> tuple[float, float]: ...
+
+
+class PlannedLegs:
+    """:func:`leg_time` on the planned path of ``world`` (same signature and returns)."""
+
+    def __init__(self, world: World) -> None:
+        self.world = world
+
+    def __call__(self, x: float, y: float, yaw: float, tx: float, ty: float, dwell: float,
+                 motion: MotionParams) -> tuple[float, float]:
+        return path_time(x, y, yaw, self.world.path(x, y, tx, ty), dwell, motion)
+
+
+def leg_model(world: World | None, knows_map: bool = True) -> LegModel:
+    """How a robot prices a leg: the planned path when there is a map it knows, else the
+    straight line (:func:`leg_time`)."""
+    if world is None or not knows_map:
+        return leg_time
+    return PlannedLegs(world)

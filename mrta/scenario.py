@@ -8,12 +8,16 @@ numbers).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from mrta.config import Config
 from mrta.motion.base import Fault, MotionParams, Task, WorldSpec
+from mrta.world import World, make_world
+
+MAX_REDRAWS = 10_000  # per point, before giving up on a crowded map
 
 
 @dataclass(frozen=True)
@@ -58,7 +62,7 @@ class Scenario:
     def world(self, cfg: Config, time_cap: float = float("inf")) -> WorldSpec:
         motion = MotionParams(cfg.robot.speed, cfg.robot.turn_rate, cfg.robot.count_rotation)
         return WorldSpec(self.initial_poses, self.factor_table, cfg.arena.size, motion,
-                         self.faults, time_cap)
+                         self.faults, time_cap, make_world(cfg), cfg.robot.knows_map)
 
 
 def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
@@ -90,4 +94,44 @@ def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
     table = np.ones((n, len(tasks)))
     for i in team.poor:
         table[i] = np.maximum(team.true_factors[i] + noise[i], cfg.team.min_factor)
+    world = make_world(cfg)
+    if world is not None or cfg.physics.robot_collisions:
+        poses, tasks = _respect_world(cfg, world, poses, tasks, rng)
     return Scenario(poses, tasks, table, faults)
+
+
+def _respect_world(cfg: Config, world: World | None, poses: np.ndarray,
+                   tasks: tuple[Task, ...], rng: np.random.Generator
+                   ) -> tuple[np.ndarray, tuple[Task, ...]]:
+    """Redraw (after every other draw, so an empty arena's stream is untouched) start poses
+    and targets closer than ``arena.obstacles.clearance`` m to an obstacle, and start
+    positions closer than 2 ``robot.radius`` + ``arena.obstacles.margin`` m to an earlier
+    robot (so bodies never start overlapping). Deterministic in ``rng``."""
+    size = cfg.arena.size
+    spacing = 2.0 * cfg.robot.radius + cfg.arena.obstacles.margin
+
+    def ok(x: float, y: float) -> bool:
+        return world is None or world.allowed(x, y)
+
+    def draw(accept: object) -> tuple[float, float]:
+        for _ in range(MAX_REDRAWS):
+            x, y = (float(v) for v in rng.uniform(0.0, size, size=2))
+            if accept(x, y):  # type: ignore[operator]
+                return x, y
+        raise ValueError("cannot place a point clear of the obstacles: lower "
+                         "arena.obstacles.density or clearance")
+
+    poses = poses.copy()
+    for i in range(poses.shape[0]):
+        def free(x: float, y: float, i: int = i) -> bool:
+            return ok(x, y) and all(math.hypot(x - poses[k, 0], y - poses[k, 1]) >= spacing
+                                    for k in range(i))
+        if not free(float(poses[i, 0]), float(poses[i, 1])):
+            poses[i, 0], poses[i, 1] = draw(free)
+    out = []
+    for t in tasks:
+        if not ok(t.x, t.y):
+            x, y = draw(ok)
+            t = t._replace(x=x, y=y)
+        out.append(t)
+    return poses, tuple(out)

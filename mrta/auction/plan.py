@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from mrta.estimator import leg_time
+from mrta.estimator import LegModel, leg_time
 from mrta.motion.base import MotionParams, Task
 
 
@@ -28,12 +28,14 @@ class Bid(NamedTuple):
 
 class RobotPlan:
     """Task list of one robot, with the nominal leg time (s) and arrival heading (rad) of
-    each task computed along the list."""
+    each task computed along the list. ``leg`` prices one leg (default: the straight line,
+    :func:`~mrta.estimator.leg_time`; :func:`~mrta.estimator.leg_model` for a map)."""
 
-    __slots__ = ("motion", "tasks", "legs", "yaws", "_tail")
+    __slots__ = ("motion", "tasks", "legs", "yaws", "_tail", "leg_time")
 
-    def __init__(self, motion: MotionParams) -> None:
+    def __init__(self, motion: MotionParams, leg: LegModel = leg_time) -> None:
         self.motion = motion
+        self.leg_time = leg
         self.tasks: list[Task] = []
         self.legs: list[float] = []
         self.yaws: list[float] = []
@@ -47,10 +49,10 @@ class RobotPlan:
         """Bid for ``task``. ``remaining``: nominal time left on the task under way (s);
         ``pose``: the robot's current (x, y, yaw), used when the list is empty."""
         if not self.tasks:
-            t, yaw = leg_time(pose[0], pose[1], pose[2], task.x, task.y, task.dwell, self.motion)
+            t, yaw = self.leg_time(pose[0], pose[1], pose[2], task.x, task.y, task.dwell, self.motion)
             return Bid(t, 0, t, yaw)
         last = self.tasks[-1]
-        t_new, yaw = leg_time(last.x, last.y, self.yaws[-1], task.x, task.y, task.dwell, self.motion)
+        t_new, yaw = self.leg_time(last.x, last.y, self.yaws[-1], task.x, task.y, task.dwell, self.motion)
         best = Bid(remaining + self._tail + t_new, len(self.tasks), t_new, yaw)
         if insertion == "append" or len(self.tasks) == 1:
             return best
@@ -73,7 +75,7 @@ class RobotPlan:
         prev = tasks[index - 1]
         x, y, yaw = prev.x, prev.y, yaws[-1]
         for t in tasks[index:]:
-            dt, yaw = leg_time(x, y, yaw, t.x, t.y, t.dwell, self.motion)
+            dt, yaw = self.leg_time(x, y, yaw, t.x, t.y, t.dwell, self.motion)
             legs.append(dt)
             yaws.append(yaw)
             x, y = t.x, t.y
@@ -91,14 +93,14 @@ class RobotPlan:
             if reuse:
                 t, yaw = bid.leg, bid.yaw  # type: ignore[union-attr]
             else:
-                t, yaw = leg_time(pose[0], pose[1], pose[2], task.x, task.y, task.dwell, self.motion)
+                t, yaw = self.leg_time(pose[0], pose[1], pose[2], task.x, task.y, task.dwell, self.motion)
             self.tasks, self.legs, self.yaws = [task], [t], [yaw]
         elif index == len(self.tasks):
             if reuse:
                 t, yaw = bid.leg, bid.yaw  # type: ignore[union-attr]
             else:
                 last = self.tasks[-1]
-                t, yaw = leg_time(last.x, last.y, self.yaws[-1], task.x, task.y, task.dwell,
+                t, yaw = self.leg_time(last.x, last.y, self.yaws[-1], task.x, task.y, task.dwell,
                                   self.motion)
             self.tasks.append(task)
             self.legs.append(t)

@@ -11,9 +11,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mrta.world import World
 
 
 class Task(NamedTuple):
@@ -62,6 +65,10 @@ class WorldSpec:
     factor_table: shape (n_robots, n_tasks); executing task j takes robot i
         ``factor_table[i, j]`` times its nominal time (1.0 for good robots).
     arena_size: side of the square arena [0, size]^2 in m.
+    world: obstacles and path planner (None: an empty arena, straight legs); every leg
+        follows the planned path. knows_map: the robots' own estimates (bids and
+        :meth:`MotionBackend.nominal_remaining`) use the planned path; False: the straight
+        line to the target, whatever the robot drives.
     """
 
     initial_poses: np.ndarray
@@ -70,6 +77,8 @@ class WorldSpec:
     motion: MotionParams
     faults: tuple[Fault, ...] = ()
     time_cap: float = float("inf")
+    world: World | None = None
+    knows_map: bool = True
 
     @property
     def n_robots(self) -> int:

@@ -3,6 +3,8 @@
 Each leg runs the nominal estimator's phases (see :mod:`mrta.estimator`) stretched by the
 executing robot's per-task factor, so a good robot takes exactly its bid and a poor robot
 with factor f takes f times as long. No fixed time step: a leg is advanced analytically.
+With obstacles (``WorldSpec.world``) a leg follows the planned path: turn and drive for
+each waypoint (:class:`_PathLeg`), as :func:`mrta.estimator.path_time` prices it.
 """
 
 from __future__ import annotations
@@ -12,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrta.estimator import wrap_angle
+from mrta.estimator import remaining_leg_time, wrap_angle
 from mrta.motion.base import Completion, Event, Failure, Task, WorldSpec, check_index
 
 
@@ -29,6 +31,33 @@ class _Leg:
     yaw0: float
     bearing: float
     factor: float
+
+
+@dataclass
+class _PathLeg(_Leg):
+    """A leg through waypoints. ``times``: phase boundaries [start, turn 1 end, drive 1 end,
+    turn 2 end, ...] (s, length 2 * n_segments + 1); ``points``: (n_segments + 1) (x, y) m
+    from the start; ``headings``: (n_segments + 1) rad, the start yaw then each segment's
+    bearing."""
+
+    times: tuple[float, ...] = ()
+    points: tuple[tuple[float, float], ...] = ()
+    headings: tuple[float, ...] = ()
+
+    def pose(self, t: float) -> tuple[float, float, float]:
+        times, pts, hd = self.times, self.points, self.headings
+        for k in range(len(pts) - 1):
+            t_turn, t_drive = times[2 * k + 1], times[2 * k + 2]
+            if t < t_turn:
+                span = t_turn - times[2 * k]
+                s = (t - times[2 * k]) / span if span > 0 else 1.0
+                return pts[k][0], pts[k][1], hd[k] + s * wrap_angle(hd[k + 1] - hd[k])
+            if t < t_drive:
+                span = t_drive - t_turn
+                s = (t - t_turn) / span if span > 0 else 1.0
+                (ax, ay), (bx, by) = pts[k], pts[k + 1]
+                return ax + s * (bx - ax), ay + s * (by - ay), hd[k + 1]
+        return pts[-1][0], pts[-1][1], hd[-1]
 
 
 class _Robot:
@@ -78,6 +107,11 @@ class KinematicBackend:
         task = r.queue[0]
         m = self._world.motion
         f = float(self._world.factor_table[robot, task.task_id])
+        if self._world.world is not None:
+            path = self._world.world.path(r.x, r.y, task.x, task.y)
+            if len(path) > 1:
+                r.leg = self._path_leg(r, task, path, f, t0)
+                return
         dx, dy = task.x - r.x, task.y - r.y
         dist = math.hypot(dx, dy)
         if dist < 1e-9:
@@ -89,6 +123,28 @@ class KinematicBackend:
         t2 = t1 + f * dist / m.speed
         t3 = t2 + f * task.dwell
         r.leg = _Leg(t0, t1, t2, t3, r.x, r.y, r.yaw, bearing, f)
+
+    def _path_leg(self, r: _Robot, task: Task, path: tuple[tuple[float, float], ...], f: float,
+                  t0: float) -> _PathLeg:
+        """Turn toward and drive to each waypoint in turn (the estimator's phases x f)."""
+        assert self._world is not None
+        m = self._world.motion
+        times, points, headings = [t0], [(r.x, r.y)], [r.yaw]
+        t, x, y, yaw = t0, r.x, r.y, r.yaw
+        for wx, wy in path:
+            dist = math.hypot(wx - x, wy - y)
+            bearing = math.atan2(wy - y, wx - x) if dist >= 1e-9 else yaw
+            turn = abs(wrap_angle(bearing - yaw)) / m.turn_rate if m.count_rotation else 0.0
+            t += f * turn
+            times.append(t)
+            t += f * dist / m.speed
+            times.append(t)
+            points.append((wx, wy))
+            headings.append(bearing)
+            x, y, yaw = wx, wy, bearing
+        t_end = t + f * task.dwell
+        return _PathLeg(t0, times[1], t, t_end, r.x, r.y, r.yaw, yaw, f,
+                        tuple(times), tuple(points), tuple(headings))
 
     # -- simulation -------------------------------------------------------------------
     def advance_to(self, t: float) -> list[Event]:
@@ -137,6 +193,8 @@ class KinematicBackend:
         leg = r.leg
         if leg is None:
             return r.x, r.y, r.yaw
+        if isinstance(leg, _PathLeg):
+            return leg.pose(t)
         if t < leg.t_turn_end:
             span = leg.t_turn_end - leg.t_start
             s = (t - leg.t_start) / span if span > 0 else 1.0
@@ -159,11 +217,25 @@ class KinematicBackend:
         return self.poses()[:, :2]
 
     def nominal_remaining(self, robot: int) -> float:
-        leg = self._robots[robot].leg
+        r = self._robots[robot]
+        leg = r.leg
         if leg is None:
             return 0.0
+        assert self._world is not None
+        if self._world.world is not None and not self._world.knows_map:
+            return self._straight_remaining(r, leg)
         left = leg.t_end - self.time
         return left / leg.factor if left > 0.0 else 0.0
+
+    def _straight_remaining(self, r: _Robot, leg: _Leg) -> float:
+        """A robot without the map believes it drives straight from where it is."""
+        assert self._world is not None
+        t = self.time
+        if t >= leg.t_drive_end:  # dwelling
+            return max(0.0, leg.t_end - t) / leg.factor
+        x, y, yaw = self._pose(r, t)
+        task = r.queue[0]
+        return remaining_leg_time(x, y, yaw, task.x, task.y, task.dwell, self._world.motion)
 
     def is_idle(self) -> bool:
         return all(r.leg is None for r in self._robots)

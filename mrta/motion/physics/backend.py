@@ -24,10 +24,12 @@ import numpy as np
 import pybullet as p
 
 from mrta.config import PhysicsConfig
-from mrta.estimator import remaining_leg_time
+from mrta.estimator import path_time, remaining_leg_time
 from mrta.motion.base import Completion, Event, Failure, Fault, Task, WorldSpec, check_index
 from mrta.motion.physics import client, diffbot
 from mrta.motion.physics.controller import ControllerGains, control
+from mrta.motion.physics.obstacles import build_obstacles
+from mrta.motion.physics.waypoints import path_remaining, plan_leg
 
 log = logging.getLogger(__name__)
 
@@ -42,7 +44,8 @@ class _Bot:
     """Mutable per-robot state (pose is always measured from PyBullet)."""
 
     __slots__ = ("body", "queue", "mode", "turning", "factor", "wait_until", "pending",
-                 "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival")
+                 "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival",
+                 "path", "wp", "rest")
 
     def __init__(self, body: int) -> None:
         self.body = body
@@ -57,8 +60,11 @@ class _Bot:
         self.disabled = False
         self.cmd = [0.0, 0.0]  # reused wheel-speed list, rad/s
         self.last = (math.nan, math.nan)  # last wheel speeds sent, rad/s
-        self.tx = self.ty = 0.0
+        self.tx = self.ty = 0.0  # current waypoint (the target on a straight leg), m
         self.t_arrival = 0.0
+        self.path: tuple[tuple[float, float], ...] = ()  # waypoints of the leg, m
+        self.wp = 0  # index of the current waypoint in path
+        self.rest = 0.0  # nominal drive time (s) of the path after the current waypoint
 
 
 class PhysicsBackend:
@@ -101,6 +107,8 @@ class PhysicsBackend:
         cfg, cid = self.cfg, self._cid
         client.build_static_world(cid, cfg.dt, cfg.solver_iterations, world.arena_size,
                                   self.walls, cfg.gui)
+        if world.world is not None:
+            build_obstacles(cid, world.world.obstacles)
         self._world = world
         self._bots = []
         self.model = None
@@ -252,12 +260,18 @@ class PhysicsBackend:
                 continue
             left, right, bot.turning, dist, err = control(
                 x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
+            if dist <= tol and bot.wp + 1 < len(bot.path):  # next waypoint
+                bot.wp += 1
+                bot.tx, bot.ty = bot.path[bot.wp]
+                bot.rest = path_remaining(bot.path, bot.wp, inv_speed)
+                left, right, bot.turning, dist, err = control(
+                    x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
             if dist <= tol:
                 bot.mode, bot.pending, bot.t_arrival = WAIT, True, t
                 bot.wait_until = t + bot.queue[0].dwell * bot.factor
                 self._send(bot, 0.0, 0.0)
                 continue
-            prog = dist * inv_speed + abs(err) * inv_turn  # controller.nominal_progress
+            prog = dist * inv_speed + abs(err) * inv_turn + bot.rest  # nominal_progress + path
             if prog < bot.best - PROGRESS_EPS:
                 bot.best, bot.best_t = prog, t
             elif t - bot.best_t > stall:
@@ -274,7 +288,10 @@ class PhysicsBackend:
         task = bot.queue[0]
         bot.mode, bot.turning, bot.pending = DRIVE, True, False
         bot.factor = float(self._world.factor_table[i, task.task_id])
-        bot.tx, bot.ty = task.x, task.y
+        bot.path = plan_leg(self._world.world, self._pose(i), task.x, task.y)
+        bot.wp = 0
+        bot.tx, bot.ty = bot.path[0]
+        bot.rest = path_remaining(bot.path, 0, 1.0 / self.gains.speed)
         bot.best, bot.best_t = math.inf, t
 
     def _send(self, bot: _Bot, left: float, right: float) -> None:
@@ -345,6 +362,8 @@ class PhysicsBackend:
         assert self._world is not None
         task = bot.queue[0]
         x, y, yaw = self._pose(robot)
+        if bot.mode == DRIVE and len(bot.path) > 1 and self._world.knows_map:
+            return path_time(x, y, yaw, bot.path[bot.wp:], task.dwell, self._world.motion)[0]
         return remaining_leg_time(x, y, yaw, task.x, task.y, task.dwell, self._world.motion,
                                   self.cfg.arrival_tolerance)
 

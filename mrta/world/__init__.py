@@ -1,0 +1,74 @@
+"""The static world: obstacles (listed or generated) and the path planner around them.
+
+Pure (shapely, scipy; never PyBullet): shared by the estimator, both motion backends, the
+scenario generator and the recorder. :func:`make_world` gives ``None`` for an empty arena,
+which every consumer treats as "straight lines" (the paper's world, unchanged).
+
+The obstacles of a world are one map per experiment: the listed ``arena.obstacles.shapes``
+plus, with ``arena.obstacles.density`` > 0, shapes drawn from the generator keyed
+``(seed, "world", "obstacles")``. Recorders read :attr:`World.obstacles`, a tuple of
+:class:`~mrta.world.obstacles.Obstacle` (kind, x, y, size_x, size_y, yaw, height).
+"""
+
+from __future__ import annotations
+
+import shapely
+from shapely.geometry import Point
+
+from mrta.config import ArenaConfig, Config, config_to_dict
+from mrta.rng import generator
+from mrta.world.obstacles import Obstacle, clearance_region, generate, listed
+from mrta.world.planner import PathPlanner, Waypoint, path_length
+
+__all__ = ["World", "Obstacle", "PathPlanner", "Waypoint", "make_world", "path_length"]
+
+
+class World:
+    """Obstacles, the planner around them (grown by ``inflate`` m) and the region where
+    no target or start pose may lie (grown by ``clearance`` m)."""
+
+    def __init__(self, obstacles: tuple[Obstacle, ...], arena_size: float, inflate: float,
+                 clearance: float) -> None:
+        self.obstacles = obstacles
+        self.arena_size = arena_size
+        self.inflate = inflate
+        self.clearance = clearance
+        self.planner = PathPlanner(obstacles, arena_size, inflate)
+        self.keep_out = clearance_region(obstacles, clearance)
+        shapely.prepare(self.keep_out)
+
+    def allowed(self, x: float, y: float) -> bool:
+        """True when (x, y) m is at least ``clearance`` m from every obstacle."""
+        return not bool(shapely.intersects(self.keep_out, Point(x, y)))
+
+    def path(self, sx: float, sy: float, gx: float, gy: float) -> tuple[Waypoint, ...]:
+        """Planned waypoints from (sx, sy) to (gx, gy), m (see :meth:`PathPlanner.path`)."""
+        return self.planner.path(sx, sy, gx, gy)
+
+
+def world_obstacles(seed: int, arena: ArenaConfig) -> tuple[Obstacle, ...]:
+    """Listed plus generated obstacles of the map (deterministic in ``seed``)."""
+    obs = listed(arena)
+    if arena.obstacles.density > 0.0:
+        obs += generate(arena, generator(seed, "world", "obstacles"))
+    return tuple(obs)
+
+
+_WORLDS: dict[str, World] = {}
+_WORLDS_LIMIT = 8
+
+
+def make_world(cfg: Config) -> World | None:
+    """The world of ``cfg`` (built once per process and map), or None without obstacles."""
+    ob = cfg.arena.obstacles
+    if not ob.shapes and ob.density <= 0.0:
+        return None
+    key = repr((cfg.seed, cfg.robot.radius, config_to_dict(cfg.arena)))
+    world = _WORLDS.get(key)
+    if world is None:
+        if len(_WORLDS) >= _WORLDS_LIMIT:
+            _WORLDS.clear()
+        world = World(world_obstacles(cfg.seed, cfg.arena), cfg.arena.size,
+                      cfg.robot.radius + ob.margin, ob.clearance)
+        _WORLDS[key] = world
+    return world
