@@ -11,6 +11,7 @@ from mrta.motion.base import Task
 from mrta.motion.physics import PhysicsBackend
 from mrta.scenario import Scenario, Team
 from mrta.world import make_world
+from mrta.world.obstacles import exact_shape
 
 WALL = {"kind": "box", "x": 8.0, "y": 6.0, "length": 0.6, "width": 7.0}
 CYL = {"kind": "cylinder", "x": 4.0, "y": 3.0, "radius": 0.8}
@@ -37,19 +38,24 @@ def test_physics_reaches_targets_around_obstacles() -> None:
         def on_poses(self, t, poses):
             self.seen.append(poses.copy())
 
+        def on_completion(self, rec):  # where the robot is when its task completes
+            x, y, _ = backend.pose_list()[rec.robot]
+            task = TASKS[rec.task_id]
+            self.misses.append(float(np.hypot(x - task.x, y - task.y)))
+
     obs = Poses()
+    obs.misses = []
     backend = PhysicsBackend(CFG.physics)
     try:
         res = run_episode(CFG, scenario, Team(np.ones(2), ()), "naive", backend, observers=[obs])
     finally:
         backend.close()
     assert res.tasks_completed == len(TASKS) and res.robot_failures == 0
+    assert len(obs.misses) == len(TASKS) and max(obs.misses) <= CFG.physics.arrival_tolerance
     samples = np.concatenate(obs.seen)
     # the leg to (11, 6) is blocked by the wall: the robot went round one of its ends
     assert (np.abs(samples[:, 1] - 6.0) > 3.5).any()
-    solid = [o for o in world.obstacles]
-    from mrta.world.obstacles import exact_shape
-    shapes = [exact_shape(o) for o in solid]
+    shapes = [exact_shape(o) for o in world.obstacles]
     # axle centres never closer to an obstacle than the chassis half-width (0.11 m)
     gaps = [min(s.distance(Point(x, y)) for s in shapes) for x, y, _ in samples]
     assert min(gaps) > 0.11
