@@ -26,7 +26,7 @@ from mrta.recording import layout as L
 from mrta.recording import writers
 
 if TYPE_CHECKING:  # pragma: no cover
-    from mrta.episode import EpisodeResult
+    from mrta.records import EpisodeResult
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,79 @@
+"""The allocation step: who may bid for a task, their bids, the strategy's adjustment and
+the winner (paper Fig. 2). Owns every robot's task list (:class:`RobotPlan`) and which
+robots are alive; knows nothing of costs, rewards or observers.
+"""
+
+from __future__ import annotations
+
+from mrta.auction.auctioneer import choose_winner, robots_in_range
+from mrta.auction.plan import Bid, RobotPlan
+from mrta.auction.strategies import Strategy
+from mrta.motion.base import MotionBackend, MotionParams, Task
+
+Outcome = tuple[list[int], dict[int, Bid], dict[int, float], dict[int, float], int | None,
+                list[tuple[float, float, float]]]
+"""One offer (a plain tuple: this is the hot path): the bidders (id order), their bids,
+raw and adjusted bids (s) by robot, the winner (None: nobody alive in range) and the pose
+list the bids used."""
+
+
+class Allocation:
+    """Auctions of an ``n_robots`` team for one strategy on one backend.
+
+    comm_range: m (None = unlimited); insertion: ``append`` or ``cheapest``
+    (:meth:`RobotPlan.bid`).
+    """
+
+    def __init__(self, n_robots: int, motion: MotionParams, strategy: Strategy,
+                 backend: MotionBackend, comm_range: float | None, insertion: str) -> None:
+        self.plans = [RobotPlan(motion) for _ in range(n_robots)]
+        self.alive = [True] * n_robots
+        self.strategy, self.backend = strategy, backend
+        self.comm_range, self.insertion = comm_range, insertion
+        self.auctions = 0
+
+    def offer(self, task: Task) -> Outcome:
+        """Auction ``task`` (or hand it to its originator under no_cooperation): every robot
+        in range bids with its own nominal model, the strategy adjusts, the minimum
+        adjusted bid wins (:func:`choose_winner`). Changes no task list."""
+        origin = task.origin
+        backend = self.backend
+        poses = backend.pose_list()
+        cooperative = self.strategy.cooperative
+        if cooperative:
+            bidders = robots_in_range(origin, poses, self.alive, self.comm_range)
+            self.auctions += 1
+        else:
+            bidders = [origin] if self.alive[origin] else []
+        plans, insertion = self.plans, self.insertion
+        bids: dict[int, Bid] = {}
+        for r in bidders:
+            plan = plans[r]
+            remaining = backend.nominal_remaining(r) if plan.tasks else 0.0
+            bids[r] = plan.bid(task, remaining, poses[r], insertion)
+        raw = {r: b.seconds for r, b in bids.items()}
+        if cooperative:
+            winner, adjusted = choose_winner(origin, raw, self.strategy.adjust)
+        else:
+            winner, adjusted = (bidders[0] if bidders else None), raw
+        return bidders, bids, raw, adjusted, winner, poses
+
+    def assign(self, task: Task, robot: int, bid: Bid, pose: tuple[float, float, float]) -> bool:
+        """Put ``task`` on ``robot``'s list at the bid's position and hand it to the
+        backend; returns whether the list was empty before."""
+        plan = self.plans[robot]
+        was_idle = not plan.tasks
+        plan.insert(task, bid.position, pose, bid)
+        self.backend.assign(robot, task, bid.position)
+        return was_idle
+
+    def fail(self, robot: int, task_ids: tuple[int, ...]) -> list[Task]:
+        """``robot`` is out: mark it dead and return its lost tasks (list order).
+
+        Raises RuntimeError when the backend's task list disagrees with the plan."""
+        self.alive[robot] = False
+        lost = self.plans[robot].clear()
+        if [t.task_id for t in lost] != list(task_ids):
+            raise RuntimeError(f"robot {robot} failed with {task_ids}, plan had "
+                               f"{[t.task_id for t in lost]}")
+        return lost

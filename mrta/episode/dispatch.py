@@ -1,0 +1,103 @@
+"""One composite observer: fans every engine event out to the observers handed in.
+
+The engine calls the composite unconditionally, once per step (:meth:`offered`,
+:meth:`completed`); values that cost something to compute (a learner's team view, the team
+cost, an auction record) are only computed when at least one observer listens.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from mrta.episode.allocation import Outcome
+from mrta.episode.ledger import Ledger
+from mrta.learning.bank import LearnerBank
+from mrta.motion.base import Task
+from mrta.observers import EpisodeObserver
+from mrta.records import AuctionRecord, CompletionRecord, EpisodeResult, EpisodeStart
+
+
+class CompositeObserver(EpisodeObserver):
+    """Every hook calls the same hook of each observer, in the order given.
+
+    ``pose_sample_dt`` (s) is the finest grid any observer asks for (None: nobody does).
+    """
+
+    def __init__(self, observers: Sequence[EpisodeObserver]) -> None:
+        self.observers = list(observers)
+        dts = [o.pose_sample_dt for o in self.observers if o.pose_sample_dt]
+        self.pose_sample_dt = min(dts) if dts else None
+
+    def on_start(self, start: EpisodeStart) -> None:
+        for o in self.observers:
+            o.on_start(start)
+
+    def on_announce(self, time: float, task: Task) -> None:
+        for o in self.observers:
+            o.on_announce(time, task)
+
+    def on_auction(self, record: AuctionRecord) -> None:
+        for o in self.observers:
+            o.on_auction(record)
+
+    def on_completion(self, record: CompletionRecord) -> None:
+        for o in self.observers:
+            o.on_completion(record)
+
+    def on_failure(self, time: float, robot: int, reason: str, task_ids: tuple[int, ...]) -> None:
+        for o in self.observers:
+            o.on_failure(time, robot, reason, task_ids)
+
+    def on_theta(self, time: float, robot: int, theta: float) -> None:
+        for o in self.observers:
+            o.on_theta(time, robot, theta)
+
+    def on_queue(self, time: float, robot: int, length: int) -> None:
+        for o in self.observers:
+            o.on_queue(time, robot, length)
+
+    def on_score(self, time: float, total_cost: float, total_reward: float) -> None:
+        for o in self.observers:
+            o.on_score(time, total_cost, total_reward)
+
+    def on_poses(self, time: float, poses: np.ndarray) -> None:
+        for o in self.observers:
+            o.on_poses(time, poses)
+
+    def on_end(self, result: EpisodeResult) -> None:
+        for o in self.observers:
+            o.on_end(result)
+
+    def close(self) -> None:
+        for o in self.observers:
+            o.close()
+
+    # -- engine-facing batches (one call per engine step; records built only when heard) --
+    def offered(self, time: float, task: Task, outcome: Outcome, reauction: bool,
+                cooperative: bool, queue_length: int) -> None:
+        """An offer ended: :meth:`on_auction` (cooperative strategies only) and, when
+        somebody won, :meth:`on_queue` with the winner's new list length."""
+        if not self.observers:
+            return
+        bidders, _, raw, adjusted, winner, _ = outcome
+        if cooperative:
+            self.on_auction(AuctionRecord(time, task, task.origin, tuple(bidders), raw,
+                                          adjusted, winner, reauction))
+        if winner is not None:
+            self.on_queue(time, winner, queue_length)
+
+    def completed(self, record: CompletionRecord, ledger: Ledger, queue_length: int,
+                  updated: LearnerBank | None) -> None:
+        """A completion was booked: :meth:`on_theta` (when ``updated``, the bank whose
+        learner just took the completion), :meth:`on_completion`, :meth:`on_score` with
+        the ledger's team cost and reward, :meth:`on_queue`."""
+        if not self.observers:
+            return
+        t, robot = record.time, record.robot
+        if updated is not None:
+            self.on_theta(t, robot, float(updated.team_view()[robot]))
+        self.on_completion(record)
+        self.on_score(t, ledger.total_cost(t), ledger.total_reward)
+        self.on_queue(t, robot, queue_length)

@@ -1,0 +1,199 @@
+"""The episode engine: task arrivals -> auctions -> awards -> motion -> completions -> learning.
+
+One :func:`run_episode` call plays one scenario with one strategy on one motion backend.
+It knows nothing of Rerun or matplotlib: observers (:mod:`mrta.observers`) are handed in
+and reached through one :class:`CompositeObserver`. The parts:
+
+- :class:`~mrta.episode.allocation.Allocation`: task lists, bids, winners;
+- :class:`~mrta.episode.ledger.Ledger`: cost / reward / score accounting (Sec. IV-A);
+- :class:`Engine` (here): simulation time, backend events, pose sampling and learning.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from mrta.auction.strategies import Strategy, make_strategy
+from mrta.config import Config
+from mrta.episode.allocation import Allocation
+from mrta.episode.dispatch import CompositeObserver
+from mrta.episode.ledger import Ledger
+from mrta.learning.bank import LearnerBank
+from mrta.motion.base import Completion, Event, Failure, MotionBackend, Task
+from mrta.observers import EpisodeObserver
+from mrta.records import EpisodeResult, EpisodeStart
+from mrta.scenario import Scenario, Team
+
+
+def episode_time_cap(cfg: Config, scenario: Scenario) -> float:
+    """Simulation-time cap (s): ``physics.time_cap_factor`` x the last announcement time."""
+    last = max((t.announce_time for t in scenario.tasks), default=0.0)
+    return cfg.physics.time_cap_factor * max(last, cfg.tasks.interval)
+
+
+class Engine:
+    """Drives one episode: advances the backend, turns its events into ledger entries,
+    learner updates and re-auctions, and tells the observers.
+
+    The backend must already be reset to the episode's world.
+    """
+
+    def __init__(self, cfg: Config, scenario: Scenario, team: Team, strategy: Strategy,
+                 backend: MotionBackend, bank: LearnerBank | None,
+                 observers: Sequence[EpisodeObserver]) -> None:
+        self.strategy, self.backend, self.bank = strategy, backend, bank
+        self.learner_bank = bank if strategy.learns else None  # fed by completions
+        self.n_robots = team.n_robots
+        self.events = CompositeObserver(observers)
+        self.allocation = Allocation(self.n_robots, scenario.world(cfg).motion, strategy,
+                                     backend, cfg.auction.comm_range, cfg.auction.insertion)
+        self.ledger = Ledger(self.n_robots, cfg.tasks.reward)
+        self.reauctions = 0
+        self.robot_failures = 0
+        self.sample_dt = self.events.pose_sample_dt
+        self.next_sample = 0.0
+        self.t_last = 0.0  # time of the latest announcement or event, s
+
+    # -- time ---------------------------------------------------------------------------
+    def start(self, start: EpisodeStart) -> None:
+        """Tell the observers the episode starts; take the first pose sample at t = 0."""
+        self.events.on_start(start)
+        if self.sample_dt is not None:
+            self._emit_poses()
+            self.next_sample = self.sample_dt
+
+    def _emit_poses(self) -> None:
+        self.events.on_poses(self.backend.time, self.backend.poses())
+
+    def advance(self, t: float) -> None:
+        """Advance the backend to ``t`` s, handling events (and sampling poses)."""
+        while self.backend.time < t:
+            stop = t
+            if self.sample_dt is not None:
+                stop = min(t, self.next_sample)
+            for ev in self.backend.advance_to(stop):
+                self.handle(ev)
+            if self.sample_dt is not None and self.backend.time >= self.next_sample:
+                self._emit_poses()
+                self.next_sample += self.sample_dt
+
+    def drain(self, cap: float) -> None:
+        """Run until every list is empty or the cap (s) is reached."""
+        if self.sample_dt is None:
+            while not self.backend.is_idle() and self.backend.time < cap:
+                for ev in self.backend.run_until_idle(cap):
+                    self.handle(ev)
+            return
+        while not self.backend.is_idle() and self.backend.time < cap:
+            self.advance(min(cap, self.next_sample))
+
+    def announce(self, task: Task) -> None:
+        """Run the world up to the task's announcement time, then auction it."""
+        self.advance(task.announce_time)
+        self.events.on_announce(task.announce_time, task)
+        self.t_last = max(self.t_last, task.announce_time)
+        self.offer(task)
+
+    # -- events -------------------------------------------------------------------------
+    def handle(self, ev: Event) -> None:
+        """Book one backend event (completion or failure)."""
+        if ev.time > self.t_last:
+            self.t_last = ev.time
+        if isinstance(ev, Completion):
+            self._complete(ev)
+        elif isinstance(ev, Failure):
+            self._fail(ev)
+
+    def _complete(self, ev: Completion) -> None:
+        plan = self.allocation.plans[ev.robot]
+        task = plan.pop_head(ev.task_id)
+        ledger = self.ledger
+        rec, (_, raw, _, auctioneer) = ledger.complete(ev.time, ev.robot, ev.task_id,
+                                                       task.origin, not plan.tasks)
+        bank = self.learner_bank
+        if bank is not None and raw > 0:
+            bank.observe(auctioneer, ev.robot, rec.actual / raw)
+        else:
+            bank = None
+        self.events.completed(rec, ledger, len(plan), bank)
+
+    def _fail(self, ev: Failure) -> None:
+        self.robot_failures += 1
+        lost = self.allocation.fail(ev.robot, ev.task_ids)
+        self.ledger.close_busy(ev.robot, ev.time)
+        self.events.on_failure(ev.time, ev.robot, ev.reason, ev.task_ids)
+        self.events.on_queue(ev.time, ev.robot, len(self.allocation.plans[ev.robot]))
+        for task in lost:
+            self.ledger.unassign(task.task_id)
+            self.reauctions += 1
+            self.offer(task, reauction=True)
+
+    # -- allocation ---------------------------------------------------------------------
+    def offer(self, task: Task, reauction: bool = False) -> None:
+        """Auction ``task`` (:meth:`Allocation.offer`), tell the observers and book the
+        award; a task nobody can take counts as failed at the end."""
+        allocation = self.allocation
+        outcome = allocation.offer(task)
+        _, bids, _, adjusted, winner, poses = outcome
+        t = self.backend.time
+        queue_length = 0
+        if winner is not None:
+            bid = bids[winner]
+            was_idle = allocation.assign(task, winner, bid, poses[winner])
+            self.ledger.award(task.task_id, winner,
+                              (t, bid.seconds, adjusted[winner], task.origin), was_idle)
+            queue_length = len(allocation.plans[winner])
+        self.events.offered(t, task, outcome, reauction, self.strategy.cooperative, queue_length)
+
+    # -- end ----------------------------------------------------------------------------
+    def finish(self, tasks: Sequence[Task], thetas: list[float]) -> EpisodeResult:
+        """Close the books: the episode ends when the last list empties (not at a later
+        pose sample), or at the cap. Tells the observers and returns the result."""
+        backend, ledger = self.backend, self.ledger
+        t_end = self.t_last if backend.is_idle() else backend.time
+        ledger.close_all(t_end)
+        unfinished = {t.task_id for t in tasks} - ledger.done
+        result = EpisodeResult(
+            strategy=self.strategy.name, backend=backend.name, score=ledger.score(),
+            total_cost=sum(ledger.robot_costs), total_reward=ledger.total_reward,
+            tasks_total=len(tasks), tasks_completed=len(ledger.done),
+            tasks_failed=len(unfinished), auctions=self.allocation.auctions,
+            reauctions=self.reauctions, robot_failures=self.robot_failures, sim_time=t_end,
+            robot_costs=ledger.robot_costs, robot_tasks=ledger.robot_tasks, thetas=thetas,
+            assignments=ledger.assignments, completions=ledger.completions)
+        self.events.on_end(result)
+        return result
+
+
+def final_thetas(strategy: Strategy, team: Team, bank: LearnerBank | None) -> list[float]:
+    """The factors the strategy ends the episode with, one per robot: learned thetas,
+    the true factors (known_state) or 1.0."""
+    if bank is not None and strategy.learns:
+        return [float(x) for x in bank.team_view()]
+    if strategy.name == "known_state":
+        return [float(x) for x in team.true_factors]
+    return [1.0] * team.n_robots
+
+
+def run_episode(cfg: Config, scenario: Scenario, team: Team, strategy: str,
+                backend: MotionBackend, bank: LearnerBank | None = None,
+                observers: Sequence[EpisodeObserver] = (),
+                max_auctions: int | None = None) -> EpisodeResult:
+    """Play one episode and return its result.
+
+    ``bank`` carries the learners for ``policy_learner`` (updated in place, so a learning
+    phase is a sequence of episodes sharing one bank). ``max_auctions`` stops announcing
+    after that many tasks (the rest of the stream is dropped, not counted).
+    """
+    strat = make_strategy(strategy, team.true_factors, bank)
+    tasks = scenario.tasks if max_auctions is None else scenario.tasks[:max_auctions]
+    cap = episode_time_cap(cfg, scenario)
+    backend.reset(scenario.world(cfg, time_cap=cap))
+    engine = Engine(cfg, scenario, team, strat, backend, bank, observers)
+    engine.start(EpisodeStart(strategy, backend.name, cfg.arena.size,
+                              scenario.initial_poses.copy(), team.true_factors.copy(),
+                              tuple(tasks), cfg.auction.comm_range))
+    for task in tasks:
+        engine.announce(task)
+    engine.drain(cap)
+    return engine.finish(tasks, final_thetas(strat, team, bank))

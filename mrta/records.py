@@ -1,0 +1,104 @@
+"""Record types the episode engine hands out: episode start, auctions, completions, result.
+
+Plain data (no behaviour beyond formatting); observers (:mod:`mrta.observers`), the
+engine (:mod:`mrta.episode`) and the experiment layer all import them from here. Times
+in s, positions in m, headings in rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from mrta.motion.base import Task
+
+
+@dataclass(frozen=True)
+class EpisodeStart:
+    """Static facts of an episode.
+
+    initial_poses: (n_robots, 3) as (x m, y m, yaw rad); true_factors: (n_robots,) hidden
+    mean cost factor f_i; tasks: every task of the episode in announcement order.
+    """
+
+    strategy: str
+    backend: str
+    arena_size: float
+    initial_poses: np.ndarray
+    true_factors: np.ndarray
+    tasks: tuple[Task, ...]
+    comm_range: float | None
+    robot_radius: float = 0.2
+
+
+@dataclass(frozen=True)
+class AuctionRecord:
+    """One auction at ``time`` s: who could bid, what they bid and who won.
+
+    raw_bids / adjusted_bids are keyed by robot id, in s; winner is None when nobody was
+    in range and alive (the task is then reported failed). ``reauction`` marks a task
+    re-offered after its robot failed.
+    """
+
+    time: float
+    task: Task
+    auctioneer: int
+    bidders: tuple[int, ...]
+    raw_bids: dict[int, float]
+    adjusted_bids: dict[int, float]
+    winner: int | None
+    reauction: bool = False
+
+
+@dataclass(slots=True)
+class CompletionRecord:
+    """Task ``task_id`` finished by ``robot`` at ``time`` s.
+
+    actual: award-to-completion time (s); raw_bid: the robot's own bid (s); adjusted_bid:
+    the bid the auctioneer used (s); ratio = actual / raw_bid is what the learner sees.
+    """
+
+    time: float
+    robot: int
+    task_id: int
+    origin: int
+    actual: float
+    raw_bid: float
+    adjusted_bid: float
+    reward: float
+
+    @property
+    def ratio(self) -> float:
+        return self.actual / self.raw_bid if self.raw_bid > 0 else 1.0
+
+
+@dataclass
+class EpisodeResult:
+    """Outcome of one episode. Costs and times in s; per-robot lists have n_robots entries."""
+
+    strategy: str
+    backend: str
+    score: float
+    total_cost: float
+    total_reward: float
+    tasks_total: int
+    tasks_completed: int
+    tasks_failed: int
+    auctions: int
+    reauctions: int
+    robot_failures: int
+    sim_time: float
+    robot_costs: list[float]
+    robot_tasks: list[int]
+    thetas: list[float]
+    assignments: dict[int, int] = field(default_factory=dict)
+    completions: list[CompletionRecord] = field(default_factory=list)
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready dict without the per-task records."""
+        d = asdict(self)
+        d.pop("completions")
+        d["assignments"] = {str(k): v for k, v in sorted(self.assignments.items())}
+        return d
