@@ -26,10 +26,11 @@ def choose_winner(auctioneer: int, raw_bids: dict[int, float],
     """Fig. 2: B*_a = adjust(B_a); the winner is the minimum adjusted bid (ties: lowest id).
 
     Returns (winner or None when there are no bids, adjusted bids by robot)."""
-    adjusted = {r: adjust(auctioneer, r, b) for r, b in raw_bids.items()}
+    adjusted: dict[int, float] = {}
     winner = None
     best = math.inf
-    for r, b in adjusted.items():
+    for r, raw in raw_bids.items():
+        b = adjusted[r] = adjust(auctioneer, r, raw)
         if b < best or (b == best and winner is not None and r < winner):
             best, winner = b, r
     return winner, adjusted

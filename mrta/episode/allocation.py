@@ -47,11 +47,12 @@ class Allocation:
             bidders = [origin] if self.alive[origin] else []
         plans, insertion = self.plans, self.insertion
         bids: dict[int, Bid] = {}
+        raw: dict[int, float] = {}
         for r in bidders:
             plan = plans[r]
             remaining = backend.nominal_remaining(r) if plan.tasks else 0.0
-            bids[r] = plan.bid(task, remaining, poses[r], insertion)
-        raw = {r: b.seconds for r, b in bids.items()}
+            bid = bids[r] = plan.bid(task, remaining, poses[r], insertion)
+            raw[r] = bid.seconds
         if cooperative:
             winner, adjusted = choose_winner(origin, raw, self.strategy.adjust)
         else:
