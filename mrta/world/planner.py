@@ -42,21 +42,28 @@ class PathPlanner:
     def __init__(self, obstacles: Sequence[Obstacle], arena_size: float, inflate: float) -> None:
         self.obstacles = tuple(obstacles)
         self.inflate = inflate
-        grown = shapely.union_all([footprint(o, inflate) for o in self.obstacles])
+        shapes = [footprint(o, inflate) for o in self.obstacles]
+        grown = shapely.union_all(shapes)
         self.blocked = grown
         free = arena_box(arena_size).difference(grown)
         self.free = free
         shapely.prepare(free)
         shapely.prepare(grown)
-        self.nodes = _convex_corners(free)  # (V, 2)
+        # every footprint is convex: a segment is blocked when it meets the interior of one
+        # (each shrunk by 0.1 um, so running along an edge or touching a corner is allowed)
+        self._cores = np.array([sh.buffer(-1e-7, join_style="mitre") for sh in shapes])
+        self._tree = shapely.STRtree(self._cores)
+        self.nodes, self._prev, self._next = _convex_corners(free)  # (V, 2) each
         self._cache: dict[tuple[float, float, float, float], tuple[Waypoint, ...]] = {}
+        self._sights: dict[Waypoint, tuple[np.ndarray, np.ndarray]] = {}
         v = len(self.nodes)
         self._dist = np.zeros((v, v))
         self._pred = np.full((v, v), -9999, dtype=np.int32)
         if v:
             i, j = np.triu_indices(v, k=1)
-            seg = shapely.linestrings(np.stack([self.nodes[i], self.nodes[j]], axis=1))
-            ok = shapely.covers(free, seg)
+            keep = self._tangent(self.nodes[i], j) & self._tangent(self.nodes[j], i)
+            i, j = i[keep], j[keep]
+            ok = self._visible(self.nodes[i], self.nodes[j])
             i, j = i[ok], j[ok]
             w = np.hypot(*(self.nodes[i] - self.nodes[j]).T)
             graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([i, j]),
@@ -66,8 +73,32 @@ class PathPlanner:
 
     # -- queries ------------------------------------------------------------------------
     def clear(self, ax: float, ay: float, bx: float, by: float) -> bool:
-        """True when the straight segment from (ax, ay) to (bx, by) stays in free space."""
-        return bool(shapely.covers(self.free, shapely.linestrings([(ax, ay), (bx, by)])))
+        """True when the straight segment from (ax, ay) to (bx, by) m crosses no grown
+        obstacle (end points inside the arena)."""
+        seg = shapely.linestrings([(ax, ay), (bx, by)])
+        return not len(self._tree.query(seg, predicate="intersects"))
+
+    def _visible(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """For segments a[k] -> b[k] (shapes (K, 2)): True where none meets a grown obstacle."""
+        if not len(a):
+            return np.zeros(0, dtype=bool)
+        seg = shapely.linestrings(np.stack([a, b], axis=1))
+        hit, _ = self._tree.query(seg, predicate="intersects")
+        ok = np.ones(len(a), dtype=bool)
+        ok[hit] = False
+        return ok
+
+    def _tangent(self, p: np.ndarray, idx: np.ndarray) -> np.ndarray:
+        """True where the line from p[k] (shape (K, 2), or (2,)) through corner idx[k] leaves
+        both ring neighbours of the corner on one side: only then can a shortest path bend
+        there."""
+        v = self.nodes[idx]
+        d = v - p
+        a = self._prev[idx] - v
+        b = self._next[idx] - v
+        ca = d[..., 0] * a[..., 1] - d[..., 1] * a[..., 0]
+        cb = d[..., 0] * b[..., 1] - d[..., 1] * b[..., 0]
+        return ca * cb >= -1e-12
 
     def path(self, sx: float, sy: float, gx: float, gy: float) -> tuple[Waypoint, ...]:
         """Waypoints (m) from (sx, sy) to (gx, gy): the shortest path in free space."""
@@ -97,26 +128,34 @@ class PathPlanner:
         v = len(self.nodes)
         if not v:
             return (goal,)
-        d_s = self._sight(s)
-        d_g = self._sight(g)
-        total = d_s[:, None] + self._dist + d_g[None, :]
-        k = int(np.argmin(total))
-        i, j = divmod(k, v)
-        if not math.isfinite(total[i, j]):
+        vis_s, d_s = self._sight(s)
+        vis_g, d_g = self._sight(g)
+        total = d_s[:, None] + self._dist[np.ix_(vis_s, vis_g)] + d_g[None, :]
+        if not total.size or not math.isfinite(float(total.min())):
             log.warning("no path from (%.2f, %.2f) to (%.2f, %.2f): straight line", sx, sy, gx, gy)
             return (goal,)
+        a, b = divmod(int(np.argmin(total)), total.shape[1])
+        i, j = int(vis_s[a]), int(vis_g[b])
         corners = [j]
         while corners[-1] != i:
             corners.append(int(self._pred[i, corners[-1]]))
         middle = [(float(self.nodes[c, 0]), float(self.nodes[c, 1])) for c in reversed(corners)]
         return _dedupe(head + middle + tail)
 
-    def _sight(self, p: Waypoint) -> np.ndarray:
-        """Distance (m) from ``p`` to every corner it sees; inf where blocked. Shape (V,)."""
-        seg = shapely.linestrings(np.stack([np.broadcast_to(p, self.nodes.shape), self.nodes],
-                                           axis=1))
-        d = np.hypot(self.nodes[:, 0] - p[0], self.nodes[:, 1] - p[1])
-        return np.where(shapely.covers(self.free, seg), d, np.inf)
+    def _sight(self, p: Waypoint) -> tuple[np.ndarray, np.ndarray]:
+        """Indices of the corners ``p`` sees (shape (k,)) and their distances (m, shape (k,)),
+        cached per point (targets are the goal of one leg and the start of the next)."""
+        hit = self._sights.get(p)
+        if hit is not None:
+            return hit
+        cand = np.flatnonzero(self._tangent(np.asarray(p), np.arange(len(self.nodes))))
+        ok = self._visible(np.broadcast_to(p, (len(cand), 2)), self.nodes[cand])
+        vis = cand[ok]
+        d = np.hypot(self.nodes[vis, 0] - p[0], self.nodes[vis, 1] - p[1])
+        if len(self._sights) >= _CACHE_LIMIT:
+            self._sights.clear()
+        self._sights[p] = (vis, d)
+        return vis, d
 
     def _free_point(self, x: float, y: float) -> Waypoint:
         """(x, y) itself when in free space, else the nearest free point (nudged 1 mm in)."""
@@ -132,11 +171,14 @@ class PathPlanner:
         return (float(near.x), float(near.y))
 
 
-def _convex_corners(free: shapely.Geometry) -> np.ndarray:
+def _convex_corners(free: shapely.Geometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Vertices of the free space where it turns right (the convex corners of obstacles and
-    reflex corners of the arena): the only vertices a shortest path can bend at. Shape (V, 2)."""
+    reflex corners of the arena): the only vertices a shortest path can bend at; with the
+    previous and next vertex of each along its ring. Three arrays of shape (V, 2)."""
     polys = list(getattr(free, "geoms", [free]))
     out: list[np.ndarray] = []
+    prevs: list[np.ndarray] = []
+    nexts: list[np.ndarray] = []
     for poly in polys:
         if poly.is_empty or poly.geom_type != "Polygon":
             continue
@@ -149,8 +191,13 @@ def _convex_corners(free: shapely.Geometry) -> np.ndarray:
             nxt = np.roll(pts, -1, axis=0)
             a, b = pts - prev, nxt - pts
             cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-            out.append(pts[cross < -1e-12])
-    return np.concatenate(out) if out else np.zeros((0, 2))
+            keep = cross < -1e-12
+            out.append(pts[keep])
+            prevs.append(prev[keep])
+            nexts.append(nxt[keep])
+    if not out:
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros((0, 2))
+    return np.concatenate(out), np.concatenate(prevs), np.concatenate(nexts)
 
 
 def _dedupe(points: list[Waypoint]) -> tuple[Waypoint, ...]:

@@ -85,3 +85,29 @@ def test_world_is_deterministic_in_the_seed_and_none_when_empty() -> None:
     covered = sum(o.area for o in a.obstacles)
     assert 0.05 * 2500 <= covered < 0.05 * 2500 + 9.0 * 1.0001
     assert make_world(config_from_dict({})) is None
+
+
+def test_lengths_match_extremitypathfinder_on_a_random_map() -> None:
+    """An independent exact visibility-graph planner gives the same shortest lengths."""
+    from extremitypathfinder import PolygonEnvironment
+    from shapely.geometry.polygon import orient
+
+    cfg = config_from_dict({"arena": {"size": 30.0, "obstacles": {"density": 0.08}}})
+    planner = PathPlanner(generate(cfg.arena, generator(3, "world", "obstacles")), 30.0, 0.4)
+    free = orient(planner.free, 1.0)
+    assert free.geom_type == "Polygon" and len(free.interiors) >= 5
+    env = PolygonEnvironment()
+    env.store([tuple(c) for c in free.exterior.coords][:-1],
+              [[tuple(c) for c in ring.coords][:-1] for ring in free.interiors])
+    env.prepare()
+    rng = np.random.default_rng(1)
+    checked = 0
+    for sx, sy, gx, gy in rng.uniform(0.0, 30.0, size=(60, 4)):
+        if planner.blocked.contains(shapely.Point(sx, sy)) or \
+                planner.blocked.contains(shapely.Point(gx, gy)):
+            continue
+        _, expected = env.find_shortest_path((sx, sy), (gx, gy))
+        got = path_length(sx, sy, planner.path(sx, sy, gx, gy))
+        assert got == pytest.approx(expected, abs=1e-9)
+        checked += 1
+    assert checked >= 40
