@@ -161,6 +161,18 @@ def cmd_validate_physics(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from mrta.experiment.calibration import run_calibration
+    from mrta.plots import plot_calibration
+
+    cfg = _load(args)
+    out = Path(args.out) if args.out else Path("results") / cfg.name
+    doc = run_calibration(cfg, out)
+    png = plot_calibration(doc, out / "calibration.png")
+    log.info("wrote %s and %s", out / "calibration.json", png)
+    return 0
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     from mrta.experiment.runner import load_results
     from mrta.reports import write_figures
@@ -245,6 +257,13 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--address", help="Ray cluster address (with --executor ray)")
     sp.add_argument("--out", help="results folder (default results/<config name>/)")
     sp.set_defaults(func=cmd_validate_physics)
+
+    sp = sub.add_parser("calibrate", help="drive each robot over seeded legs in physics: "
+                        "calibration.json (actual / nominal ratio per robot and leg length)")
+    sp.add_argument("config", help="YAML config file (profiles.mode: physical)")
+    sp.add_argument("--seed", type=int, help="the one seed (overrides config)")
+    sp.add_argument("--out", help="output folder (default results/<config name>/)")
+    sp.set_defaults(func=cmd_calibrate, backend=None)
 
     sp = sub.add_parser("plot", help="redraw the figures of a results folder")
     sp.add_argument("dir")

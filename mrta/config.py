@@ -27,6 +27,8 @@ INSERTION_RULES = ("append", "cheapest")
 REWARD_SHAPES = ("gaussian", "triangular", "log_gaussian")
 LEARNER_SCOPES = ("centralized", "per_auctioneer")
 BACKENDS = ("kinematic", "physics")
+PROFILE_KINDS = ("payload", "weak_motor", "wheel_radius", "low_traction", "battery")
+PROFILE_MODES = ("factor", "physical")
 
 
 class ConfigError(MrtaError, ValueError):
@@ -127,6 +129,60 @@ class PhysicsConfig:
 
 
 @dataclass(frozen=True)
+class RobotProfile:
+    """One robot's physical degradation: a documented parameter of its body or motors.
+
+    ``value`` (its unit depends on ``profile``): payload = extra mass on the chassis, kg;
+    weak_motor = wheel torque limit, N m; wheel_radius = the true wheel radius, m (the
+    controller keeps the believed URDF radius); low_traction = tyre friction coefficient;
+    battery = battery capacity, A s (DC motors on a linear battery). null = drawn from
+    ``profiles.ranges``.
+    """
+
+    robot: int = _f(0, lo=0, doc="robot index")
+    profile: str = _f("payload", choices=PROFILE_KINDS)
+    value: float | None = _f(None, lo=0.0, lo_open=True, doc="the profile's parameter (see above)")
+
+
+@dataclass(frozen=True)
+class ProfileRanges:
+    """Uniform ranges [lo, hi] a drawn profile's ``value`` comes from."""
+
+    payload: list[float] = _f([2.5, 4.0], lo=0.0, lo_open=True, doc="kg on the chassis")
+    weak_motor: list[float] = _f([0.05, 0.08], lo=0.0, lo_open=True, doc="wheel torque limit, N m")
+    wheel_radius: list[float] = _f([0.032, 0.04], lo=0.0, lo_open=True, doc="true wheel radius, m")
+    low_traction: list[float] = _f([0.09, 0.13], lo=0.0, lo_open=True, doc="tyre friction coefficient")
+    battery: list[float] = _f([300.0, 800.0], lo=0.0, lo_open=True, doc="battery capacity, A s")
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    """``mrta calibrate`` legs: lengths uniform in [leg_min, leg_max] m, turn angles uniform
+    in [-turn_max, turn_max] rad (re-drawn until the target is inside the arena), then dwell
+    ``tasks.dwell`` s; ratio bins of equal width over [leg_min, leg_max]."""
+
+    legs: int = _f(40, lo=1, doc="legs per robot")
+    leg_min: float = _f(1.0, lo=0.0, lo_open=True, doc="m")
+    leg_max: float = _f(30.0, lo=0.0, lo_open=True, doc="m")
+    turn_max: float = _f(3.1416, lo=0.0, hi=3.1416, doc="rad")
+    bins: int = _f(4, lo=1, doc="leg-length bins of ratio_by_leg")
+
+
+@dataclass(frozen=True)
+class ProfilesConfig:
+    """How poor performers are made: ``factor`` (the paper: f_i ~ N(mu, factor_sigma), a
+    time multiplier) or ``physical`` (each poor robot gets a physical profile drawn from
+    ``draw``; mu is then unused and its true factor is the calibrated ratio)."""
+
+    mode: str = _f("factor", choices=PROFILE_MODES)
+    draw: list[str] = _f(list(PROFILE_KINDS), choices=PROFILE_KINDS,
+                         doc="profiles drawn for the poor robots (shuffled, cycled)")
+    robots: list[RobotProfile] = _f([], doc="fixed profiles of listed robots (count as poor)")
+    ranges: ProfileRanges = field(default_factory=ProfileRanges)
+    calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
+
+
+@dataclass(frozen=True)
 class ExperimentConfig:
     mus: list[float] = _f([2.0, 3.0], doc="poor performers' mean factors")
     n_poor: list[int] = _f([2, 3, 4], doc="numbers of poor performers")
@@ -149,6 +205,7 @@ class Config:
     auction: AuctionConfig = field(default_factory=AuctionConfig)
     learning: LearningConfig = field(default_factory=LearningConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    profiles: ProfilesConfig = field(default_factory=ProfilesConfig)
     experiment: ExperimentConfig = field(default_factory=ExperimentConfig)
 
 
@@ -192,6 +249,8 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
         (inner,) = typing.get_args(tp)
         if not isinstance(value, list):
             raise ConfigError(f"{where}: expected {_type_name(tp)}, got {_show(value)}")
+        if dataclasses.is_dataclass(inner):
+            return [_build(inner, v, f"{where}[{i}]") for i, v in enumerate(value)]  # type: ignore[arg-type]
         return [_coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value)]
     if tp is bool:
         if not isinstance(value, bool):
@@ -295,6 +354,38 @@ def _cross_checks(cfg: Config) -> None:
     bad_mu = [m for m in ex.mus if m <= 0]
     if bad_mu:
         raise ConfigError(f"experiment.mus: expected factors > 0, got {bad_mu[0]:g}")
+    _check_profiles(cfg)
+
+
+def _check_profiles(cfg: Config) -> None:
+    pr = cfg.profiles
+    for kind in PROFILE_KINDS:
+        lohi = getattr(pr.ranges, kind)
+        if len(lohi) != 2 or lohi[0] > lohi[1]:
+            raise ConfigError(f"profiles.ranges.{kind}: expected [lo, hi] with lo <= hi, "
+                              f"got {_show(lohi)}")
+    if not pr.draw:
+        raise ConfigError("profiles.draw: expected a non-empty list")
+    ids = [r.robot for r in pr.robots]
+    if len(set(ids)) != len(ids):
+        raise ConfigError(f"profiles.robots: expected each robot at most once, got {_show(ids)}")
+    if any(i >= cfg.team.n_robots for i in ids):
+        raise ConfigError(f"profiles.robots: expected robot indices < team.n_robots "
+                          f"({cfg.team.n_robots}), got {max(ids)}")
+    if pr.robots and pr.mode != "physical":
+        raise ConfigError("profiles.robots: fixed profiles need profiles.mode: physical")
+    if pr.mode == "physical":
+        low = [k for k in cfg.experiment.n_poor if k < len(ids)]
+        if low:
+            raise ConfigError(f"experiment.n_poor: expected counts >= len(profiles.robots) "
+                              f"({len(ids)}), got {low[0]}")
+    cal = pr.calibration
+    if cal.leg_min > cal.leg_max:
+        raise ConfigError(f"profiles.calibration.leg_min: expected a value <= leg_max "
+                          f"({cal.leg_max:g}), got {cal.leg_min:g}")
+    if pr.mode == "physical" and cal.leg_max > 0.9 * cfg.arena.size:
+        raise ConfigError(f"profiles.calibration.leg_max: expected a value <= 0.9 x arena.size "
+                          f"({0.9 * cfg.arena.size:g}), got {cal.leg_max:g}")
 
 
 def config_from_dict(data: Any, source: str = "<dict>") -> Config:

@@ -163,6 +163,43 @@ def plot_validation(doc: dict[str, Any], path: Path) -> Path:
     return _save(fig, path)
 
 
+def plot_calibration(doc: dict[str, Any], path: Path) -> Path:
+    """calibration.json: per-leg ratio actual / nominal against leg length (dots), bin means
+    +/- 1 std (line), the calibrated scalar (dashed); one row per cell, one panel per robot."""
+    cells_ = doc["cells"]
+    n = max(len(c["robots"]) for c in cells_)
+    fig, axes = plt.subplots(len(cells_), n, figsize=(2.6 * n, 2.5 * len(cells_)),
+                             squeeze=False, sharex=True)
+    for row, c in enumerate(cells_):
+        for col in range(n):
+            ax = axes[row][col]
+            if col >= len(c["robots"]):
+                ax.axis("off")
+                continue
+            e = c["robots"][col]
+            prof = e["profile"]
+            kind = prof["profile"]
+            value = next((f"{k.split('_')[-1]} {v:.3g}" for k, v in prof.items() if k != "profile"), "")
+            color = "#777777" if kind == "nominal" else "#c0392b"
+            ax.scatter([leg["length_m"] for leg in e["legs"]], [leg["ratio"] for leg in e["legs"]],
+                       s=6, color=color, alpha=0.5)
+            bins = [b for b in e["ratio_by_leg"] if b["n"]]
+            mids = [(b["leg_min_m"] + b["leg_max_m"]) / 2 for b in bins]
+            ax.errorbar(mids, [b["ratio_mean"] for b in bins], yerr=[b["ratio_std"] for b in bins],
+                        color="black", marker="o", ms=3, capsize=2, lw=1)
+            ax.axhline(e["ratio_mean"], color=color, ls="--", lw=1)
+            ax.set_title(f"r{e['robot']} {kind} {value}\nscalar {e['ratio_mean']:.3f}", fontsize=8)
+            ax.grid(alpha=0.3)
+            ax.tick_params(labelsize=7)
+            if col == 0:
+                ax.set_ylabel(f"{c['n_poor']} degraded\nactual / nominal", fontsize=8)
+            if row == len(cells_) - 1:
+                ax.set_xlabel("leg length, m", fontsize=8)
+    fig.suptitle("Calibration: actual / nominal time per leg (dwell included)", fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
 def plot_scaling(doc: dict[str, Any], path: Path) -> Path:
     """Episode wall time (s) against team size and tasks per robot, log-log, with the
     fitted growth order (slope) of each series."""

@@ -8,21 +8,29 @@ numbers).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from mrta.config import Config
+from mrta.config import Config, RobotProfile
 from mrta.motion.base import Fault, MotionParams, Task, WorldSpec
 
 
 @dataclass(frozen=True)
 class Team:
-    """true_factors: (n_robots,) hidden mean cost factor f_i (1.0 for good robots);
-    poor: sorted ids of the poor performers."""
+    """true_factors: (n_robots,) hidden mean cost factor f_i (1.0 for good robots; with
+    physical profiles every robot's calibrated ratio, see :mod:`mrta.experiment.calibration`);
+    poor: sorted ids of the poor performers; profiles: per robot its physical profile or
+    None (empty for the paper's factor robots)."""
 
     true_factors: np.ndarray
     poor: tuple[int, ...]
+    profiles: tuple[RobotProfile | None, ...] = field(default=())
+
+    @property
+    def physical(self) -> bool:
+        """True when the robots are degraded by physical profiles, not a factor."""
+        return bool(self.profiles)
 
     @property
     def n_robots(self) -> int:
@@ -30,16 +38,45 @@ class Team:
 
 
 def make_team(cfg: Config, mu: float, n_poor: int, rng: np.random.Generator) -> Team:
-    """Choose ``n_poor`` robots at random and give each f_i ~ N(mu, factor_sigma)."""
+    """Choose ``n_poor`` robots at random and give each f_i ~ N(mu, factor_sigma), or with
+    ``profiles.mode: physical`` a physical profile (:func:`draw_profiles`; the factors are
+    then 1.0 until calibrated)."""
     n = cfg.team.n_robots
     if not 0 <= n_poor <= n:
         raise ValueError(f"n_poor={n_poor} outside [0, {n}]")
+    if cfg.profiles.mode == "physical":
+        return draw_profiles(cfg, n_poor, rng)
     poor = tuple(sorted(int(i) for i in rng.choice(n, size=n_poor, replace=False)))
     factors = np.ones(n)
     if n_poor:
         draws = rng.normal(mu, cfg.team.factor_sigma, size=n_poor)
         factors[list(poor)] = np.maximum(draws, cfg.team.min_factor)
     return Team(true_factors=factors, poor=poor)
+
+
+def draw_profiles(cfg: Config, n_poor: int, rng: np.random.Generator) -> Team:
+    """A team with ``n_poor`` physically degraded robots: the robots of ``profiles.robots``
+    with their fixed profiles, the others chosen at random; their profiles cycle through a
+    shuffled ``profiles.draw`` (so up to len(draw) robots get distinct profiles), each value
+    uniform in ``profiles.ranges.<profile>`` unless fixed."""
+    pr, n = cfg.profiles, cfg.team.n_robots
+    fixed = {r.robot: r for r in pr.robots}
+    others = [i for i in range(n) if i not in fixed]
+    chosen = [int(i) for i in rng.choice(others, size=n_poor - len(fixed), replace=False)]
+    kinds = [pr.draw[int(k)] for k in rng.permutation(len(pr.draw))]
+    profiles: list[RobotProfile | None] = [None] * n
+    for j, i in enumerate(sorted(chosen)):
+        profiles[i] = RobotProfile(robot=i, profile=kinds[j % len(kinds)])
+    for i, r in fixed.items():
+        profiles[i] = r
+    for i, prof in enumerate(profiles):
+        if prof is not None and prof.value is None:
+            lo, hi = getattr(pr.ranges, prof.profile)
+            profiles[i] = replace(prof, value=float(rng.uniform(lo, hi)))
+        elif prof is not None:  # keep the stream the same whether or not a value is fixed
+            rng.uniform()
+    poor = tuple(i for i, prof in enumerate(profiles) if prof is not None)
+    return Team(true_factors=np.ones(n), poor=poor, profiles=tuple(profiles))
 
 
 @dataclass(frozen=True)
@@ -54,11 +91,12 @@ class Scenario:
     tasks: tuple[Task, ...]
     factor_table: np.ndarray
     faults: tuple[Fault, ...] = ()
+    profiles: tuple[RobotProfile | None, ...] = ()
 
     def world(self, cfg: Config, time_cap: float = float("inf")) -> WorldSpec:
         motion = MotionParams(cfg.robot.speed, cfg.robot.turn_rate, cfg.robot.count_rotation)
         return WorldSpec(self.initial_poses, self.factor_table, cfg.arena.size, motion,
-                         self.faults, time_cap)
+                         self.faults, time_cap, self.profiles)
 
 
 def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
@@ -88,6 +126,9 @@ def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
     )
     noise = rng.normal(0.0, cfg.team.task_factor_sigma, size=(n, len(tasks)))
     table = np.ones((n, len(tasks)))
+    if team.physical:  # every robot runs its calibrated scalar (the physics ignores it)
+        table *= team.true_factors[:, None]
+        return Scenario(poses, tasks, table, faults, team.profiles)
     for i in team.poor:
         table[i] = np.maximum(team.true_factors[i] + noise[i], cfg.team.min_factor)
     return Scenario(poses, tasks, table, faults)

@@ -46,8 +46,14 @@ def cells(cfg: Config) -> list[Cell]:
 
 
 def cell_team(cfg: Config, cell: Cell) -> Team:
-    """The fixed team of a cell (who is poor and each f_i)."""
-    return make_team(cfg, cell.mu, cell.n_poor, generator(cfg.seed, "team", cell.mu, cell.n_poor))
+    """The fixed team of a cell (who is poor and each f_i). With physical profiles the
+    true factors are the calibrated ratios (:mod:`mrta.experiment.calibration`, physics)."""
+    team = make_team(cfg, cell.mu, cell.n_poor, generator(cfg.seed, "team", cell.mu, cell.n_poor))
+    if team.physical:
+        from mrta.experiment.calibration import calibrated_team
+
+        team = calibrated_team(cfg, team)[0]
+    return team
 
 
 class ThetaTrace(EpisodeObserver):
@@ -163,4 +169,16 @@ def result_row(cfg: Config, cell: Cell, strategy: str, run: int, res: EpisodeRes
         "robot_failures": res.robot_failures, "reauctions": res.reauctions,
         "auctions": res.auctions, "sim_time": res.sim_time,
         "thetas": " ".join(f"{t:.6g}" for t in res.thetas),
+        **ratio_sums(res, len(res.thetas)),
     }
+
+
+def ratio_sums(res: EpisodeResult, n_robots: int) -> dict[str, list[float] | list[int]]:
+    """Per robot: sum, sum of squares and count of the in-episode ratios actual / bid
+    (``ratio_*`` keys: kept in runs.jsonl, left out of runs.csv)."""
+    ratio_sum, ratio_sq, ratio_n = [0.0] * n_robots, [0.0] * n_robots, [0] * n_robots
+    for rec in res.completions:
+        ratio_sum[rec.robot] += rec.ratio
+        ratio_sq[rec.robot] += rec.ratio ** 2
+        ratio_n[rec.robot] += 1
+    return {"ratio_sum": ratio_sum, "ratio_sq": ratio_sq, "ratio_n": ratio_n}

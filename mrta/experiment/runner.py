@@ -113,15 +113,20 @@ class Progress:
             self._bar.close()
 
 
-def _prepare_out(cfg: Config, out: Path) -> None:
-    """Create ``out`` or check that it holds results of this very config."""
-    text = dump_config(cfg)
+def prepare_out_dir(out: Path) -> None:
+    """Create ``out`` (and parents); one-line errors when it cannot be written."""
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise MrtaError(f"{out}: cannot create the output folder ({exc.strerror})") from None
     if not os.access(out, os.W_OK):
         raise MrtaError(f"{out}: output folder is not writable")
+
+
+def _prepare_out(cfg: Config, out: Path) -> None:
+    """Create ``out`` or check that it holds results of this very config."""
+    text = dump_config(cfg)
+    prepare_out_dir(out)
     existing = out / "config.yaml"
     if existing.exists():
         if existing.read_text(encoding="utf-8") != text:
@@ -174,6 +179,19 @@ def chunk_size(cfg: Config, todo: int, workers: int) -> int:
     return max(1, min(25, todo // max(4 * workers, 1)))
 
 
+def prime_teams(cfg: Config, out: Path | None = None) -> None:
+    """Draw (and with physical profiles calibrate, in physics) every cell's team in this
+    process before workers fork, so they inherit the calibration; write calibration.json."""
+    if cfg.profiles.mode != "physical":
+        return
+    from mrta.experiment.calibration import run_calibration
+
+    doc = run_calibration(cfg, out) if out is not None else None
+    if doc is None:
+        for c in cells(cfg):
+            cell_team(cfg, c)
+
+
 @contextmanager
 def _sigterm_as_interrupt() -> Iterator[None]:
     """SIGTERM (``kill PID``, a batch scheduler) stops a sweep like Ctrl-C does."""
@@ -205,6 +223,7 @@ def run_experiment(cfg: Config, out: Path, workers: int | None = None, executor:
     store.lock()
     try:
         rows = store.load()
+        prime_teams(cfg, out)
         n_workers = workers or cfg.experiment.workers or default_workers()
         total = len(cells(cfg)) * len(cfg.experiment.strategies) * cfg.experiment.runs
         chunk = chunk_size(cfg, total - len(rows), n_workers)
@@ -254,19 +273,43 @@ def summarize(cfg: Config, rows: list[dict[str, Any]], learned: dict[Cell, Learn
             paired.append({"mu": cell.mu, "n_poor": cell.n_poor, "a": "policy_learner", "b": "naive",
                            **paired_difference(scores["policy_learner"], scores["naive"])})
         lf = learned[cell]
+        measured = measured_ratios(rows, cell, len(lf.true_factors))
+        poor = set(cell_team(cfg, cell).poor)
         for robot, (f, th) in enumerate(zip(lf.true_factors, lf.team_view)):
             factors.append({"mu": cell.mu, "n_poor": cell.n_poor, "robot": robot,
-                            "true_factor": f, "learned_factor": th, "poor": f != 1.0})
+                            "true_factor": f, "learned_factor": th, "poor": robot in poor,
+                            **measured[robot]})
     return {"name": cfg.name, "backend": cfg.backend, "seed": cfg.seed,
             "runs_per_group": cfg.experiment.runs, "groups": groups,
             "paired": paired, "factors": factors}
+
+
+def measured_ratios(rows: list[dict[str, Any]], cell: Cell, n: int) -> list[dict[str, Any]]:
+    """Per robot: the in-episode ratio actual / bid pooled over every evaluation run of the
+    cell (all strategies): ``measured_ratio`` (mean), ``measured_ratio_std``, ``completions``."""
+    sums, sqs, cnt = [0.0] * n, [0.0] * n, [0] * n
+    for r in rows:
+        if float(r["mu"]) != cell.mu or int(r["n_poor"]) != cell.n_poor or "ratio_n" not in r:
+            continue
+        for i in range(n):
+            sums[i] += r["ratio_sum"][i]
+            sqs[i] += r["ratio_sq"][i]
+            cnt[i] += r["ratio_n"][i]
+    out = []
+    for i in range(n):
+        mean = sums[i] / cnt[i] if cnt[i] else math.nan
+        var = (sqs[i] - cnt[i] * mean ** 2) / (cnt[i] - 1) if cnt[i] > 1 else math.nan
+        out.append({"measured_ratio": mean, "measured_ratio_std": math.sqrt(max(var, 0.0))
+                    if math.isfinite(var) else math.nan, "completions": cnt[i]})
+    return out
 
 
 def finalize(cfg: Config, out: Path, rows: list[dict[str, Any]],
              learned: dict[Cell, LearnedFactors]) -> dict[str, Any]:
     """Write runs.csv and summary.json from the stored rows (sorted, deterministic)."""
     rows = sorted(rows, key=run_key)
-    atomic_write(out / "runs.csv", rows_to_csv(rows))
+    atomic_write(out / "runs.csv", rows_to_csv([{k: v for k, v in r.items() if not k.startswith("ratio_")}
+                                                for r in rows]))
     summary = summarize(cfg, rows, learned)
     atomic_write(out / "summary.json", json.dumps(summary, indent=1, sort_keys=False) + "\n")
     return summary

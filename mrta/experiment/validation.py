@@ -34,7 +34,7 @@ from mrta.experiment.protocol import (
     learning_phase,
     result_row,
 )
-from mrta.experiment.runner import _prepare_out, default_workers
+from mrta.experiment.runner import _prepare_out, default_workers, prime_teams
 from mrta.experiment.stats import mean_std, paired_difference
 from mrta.experiment.store import RunStore, atomic_write, rows_to_csv, run_key
 from mrta.motion import make_backend
@@ -82,15 +82,7 @@ def _job(job: _Learn | _Eval) -> tuple[str, Any]:
         res = evaluation_run(cfg, job.cell, team, learned, strategy, job.run, backend)
     finally:
         backend.close()
-    row = result_row(cfg, job.cell, job.variant, job.run, res)
-    n = team.n_robots
-    ratio_sum, ratio_sq, ratio_n = [0.0] * n, [0.0] * n, [0] * n
-    for rec in res.completions:
-        ratio_sum[rec.robot] += rec.ratio
-        ratio_sq[rec.robot] += rec.ratio ** 2
-        ratio_n[rec.robot] += 1
-    row.update(ratio_sum=ratio_sum, ratio_sq=ratio_sq, ratio_n=ratio_n)
-    return "eval", row
+    return "eval", result_row(cfg, job.cell, job.variant, job.run, res)
 
 
 def _eval_jobs(cfg: Config, learned: dict[tuple[str, Cell], LearnedFactors], done: set,
@@ -119,6 +111,7 @@ def run_validation(cfg: Config, out: Path, workers: int | None = None, executor:
     store.lock()
     try:
         rows = store.load()
+        prime_teams(cfg, out)
         learned = _load_learned(out / "learned_factors.json")
         n_workers = workers or cfg.experiment.workers or default_workers()
         with make_executor(executor, n_workers, address) as ex:
@@ -179,6 +172,7 @@ def summarize_validation(cfg: Config, rows: list[dict[str, Any]],
         sel = sorted((r for r in rows if float(r["mu"]) == cell.mu and int(r["n_poor"]) == cell.n_poor),
                      key=run_key)
         n = len(learned[("kinematic", cell)].true_factors)
+        poor = set(cell_team(cfg, cell).poor)
         sums, sqs, cnt = [0.0] * n, [0.0] * n, [0] * n
         for r in sel:
             for i in range(n):
@@ -189,7 +183,7 @@ def summarize_validation(cfg: Config, rows: list[dict[str, Any]],
         for i, f in enumerate(learned[("kinematic", cell)].true_factors):
             mean = sums[i] / cnt[i] if cnt[i] else math.nan
             var = (sqs[i] - cnt[i] * mean ** 2) / (cnt[i] - 1) if cnt[i] > 1 else math.nan
-            robots.append({"robot": i, "poor": f != 1.0, "true_factor": f,
+            robots.append({"robot": i, "poor": i in poor, "true_factor": f,
                            "theta_kinematic": learned[("kinematic", cell)].team_view[i],
                            "theta_physics": learned[("physics", cell)].team_view[i],
                            "ratio_physics": mean, "ratio_physics_std": math.sqrt(max(var, 0.0)),

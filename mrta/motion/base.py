@@ -11,9 +11,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from mrta.config import RobotProfile
 
 
 class Task(NamedTuple):
@@ -62,6 +65,10 @@ class WorldSpec:
     factor_table: shape (n_robots, n_tasks); executing task j takes robot i
         ``factor_table[i, j]`` times its nominal time (1.0 for good robots).
     arena_size: side of the square arena [0, size]^2 in m.
+    profiles: per robot, its physical profile or None (nominal body); empty for the
+        paper's factor robots. With profiles the physics backend builds each body from
+        its profile and ignores factor_table (the physics makes a robot slow); the
+        kinematic backend uses factor_table (the calibrated scalars) and ignores profiles.
     """
 
     initial_poses: np.ndarray
@@ -70,6 +77,7 @@ class WorldSpec:
     motion: MotionParams
     faults: tuple[Fault, ...] = ()
     time_cap: float = float("inf")
+    profiles: tuple[RobotProfile | None, ...] = ()
 
     @property
     def n_robots(self) -> int:

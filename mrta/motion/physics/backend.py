@@ -16,6 +16,7 @@ moves it outside the arena.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from pathlib import Path
@@ -26,7 +27,7 @@ import pybullet as p
 from mrta.config import PhysicsConfig
 from mrta.estimator import remaining_leg_time
 from mrta.motion.base import Completion, Event, Failure, Fault, Task, WorldSpec, check_index
-from mrta.motion.physics import client, diffbot
+from mrta.motion.physics import client, diffbot, profiles
 from mrta.motion.physics.controller import ControllerGains, control
 
 log = logging.getLogger(__name__)
@@ -42,10 +43,13 @@ class _Bot:
     """Mutable per-robot state (pose is always measured from PyBullet)."""
 
     __slots__ = ("body", "queue", "mode", "turning", "factor", "wait_until", "pending",
-                 "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival")
+                 "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival", "state",
+                 "profiled")
 
-    def __init__(self, body: int) -> None:
+    def __init__(self, body: int, state: profiles.BodyState, profiled: bool = False) -> None:
         self.body = body
+        self.state = state  # physical profile: torque limits, axle height, battery
+        self.profiled = profiled  # physical team: the body makes it slow, never its factor
         self.queue: list[Task] = []
         self.mode = IDLE
         self.turning = True
@@ -89,7 +93,6 @@ class PhysicsBackend:
         self.model: diffbot.RobotModel | None = None
         self.gains = ControllerGains()
         self._joints: list[int] = []
-        self._forces: list[float] = []
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -104,13 +107,19 @@ class PhysicsBackend:
         self._world = world
         self._bots = []
         self.model = None
-        for x, y, yaw in np.asarray(world.initial_poses, dtype=float):
-            body = diffbot.load_robot(cid, self.urdf)
-            if self.model is None:
-                self.model = diffbot.inspect_robot(cid, body)
-            diffbot.set_collision_groups(cid, body, self.model, cfg.robot_collisions)
-            diffbot.place_robot(cid, body, self.model, float(x), float(y), float(yaw))
-            bot = _Bot(body)
+        believed = profiles.urdf_wheel_radius(self.urdf)
+        for i, (x, y, yaw) in enumerate(np.asarray(world.initial_poses, dtype=float)):
+            prof = world.profiles[i] if i < len(world.profiles) else None
+            body = diffbot.load_robot(cid, profiles.body_urdf(self.urdf, prof))
+            own = diffbot.inspect_robot(cid, body)  # the body's true geometry
+            if self.model is None:  # what the controller believes: the URDF's radius
+                self.model = dataclasses.replace(
+                    own, geometry=dataclasses.replace(own.geometry, wheel_radius=believed),
+                    height=believed)
+            diffbot.set_collision_groups(cid, body, own, cfg.robot_collisions)
+            bot = _Bot(body, profiles.apply_profile(cid, body, own, prof, own.height),
+                       bool(world.profiles))
+            self._place(bot, float(x), float(y), float(yaw))
             self._bots.append(bot)
             self._send(bot, 0.0, 0.0)
         m = world.motion
@@ -122,7 +131,6 @@ class PhysicsBackend:
                 log.warning("nominal speed %.2f m/s exceeds the wheel limit %.2f m/s",
                             m.speed, g.max_wheel_speed * g.wheel_radius)
             self._joints = list(self.model.wheel_joints)
-            self._forces = [self.model.max_torque] * 2
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self.time = self._base = 0.0
         self._n = self.steps = self._busy = 0
@@ -239,6 +247,8 @@ class PhysicsBackend:
             if not (lo <= x <= hi and lo <= y <= hi):
                 failed = self._fail(i, t, "left_arena", events)
                 continue
+            if bot.state.battery is not None:
+                self._update_battery(bot, t)
             if mode == WAIT:
                 if t + _EPS_T < bot.wait_until:
                     continue
@@ -273,7 +283,7 @@ class PhysicsBackend:
         assert self._world is not None
         task = bot.queue[0]
         bot.mode, bot.turning, bot.pending = DRIVE, True, False
-        bot.factor = float(self._world.factor_table[i, task.task_id])
+        bot.factor = 1.0 if bot.profiled else float(self._world.factor_table[i, task.task_id])
         bot.tx, bot.ty = task.x, task.y
         bot.best, bot.best_t = math.inf, t
 
@@ -284,7 +294,19 @@ class PhysicsBackend:
         cmd[0], cmd[1] = left, right
         bot.last = (left, right)
         if self.model is not None:
-            diffbot.drive(self._cid, bot.body, self._joints, cmd, self._forces)
+            diffbot.drive(self._cid, bot.body, self._joints, cmd, bot.state.forces)
+
+    def _update_battery(self, bot: _Bot, t: float) -> None:
+        """Battery profile: new torque limits from the motor law, re-sent with the command."""
+        profiles.update_battery(self._cid, bot.body, self._joints, bot.state, bot.last, t)
+        if not bot.disabled:
+            diffbot.drive(self._cid, bot.body, self._joints, bot.cmd, bot.state.forces)
+
+    def _place(self, bot: _Bot, x: float, y: float, yaw: float) -> None:
+        """Put a robot's axle centre at (x, y) m, heading yaw rad, on its own wheels."""
+        assert self.model is not None
+        model = dataclasses.replace(self.model, height=bot.state.height)
+        diffbot.place_robot(self._cid, bot.body, model, x, y, yaw)
 
     def _fail(self, i: int, t: float, reason: str, events: list[Event]) -> bool:
         bot = self._bots[i]
@@ -316,7 +338,7 @@ class PhysicsBackend:
                                               physicsClientId=cid)
         elif fault.kind == "push_out":
             out = -(self.cfg.arena_margin + 2.0)
-            diffbot.place_robot(cid, bot.body, self.model, out, y, yaw)
+            self._place(bot, out, y, yaw)
         log.info("fault %s injected on robot %d at %.3f s", fault.kind, fault.robot, fault.time)
 
     # -- queries ----------------------------------------------------------------------

@@ -1,0 +1,92 @@
+"""mrta calibrate: calibration.json, calibrated scalars as true factors, kinematic stand-in."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from mrta.cli import main
+from mrta.config import ConfigError, config_from_dict
+from mrta.experiment.calibration import leg_targets
+from mrta.experiment.protocol import Cell, cell_team
+from mrta.rng import generator
+from mrta.scenario import make_scenario
+
+DOC = {"name": "cal", "arena": {"size": 20.0}, "team": {"n_robots": 3},
+       "tasks": {"per_robot": 2},
+       "profiles": {"mode": "physical", "draw": ["wheel_radius"],
+                    "calibration": {"legs": 4, "leg_min": 1.0, "leg_max": 9.0, "bins": 2}},
+       "experiment": {"mus": [1.0], "n_poor": [1], "runs": 1}}
+
+
+def test_calibrate_writes_json_and_figure(tmp_path: Path) -> None:
+    cfg_path = tmp_path / "c.yaml"
+    cfg_path.write_text(yaml.safe_dump(DOC))
+    assert main(["-q", "calibrate", str(cfg_path), "--out", str(tmp_path / "a")]) == 0
+    doc = json.loads((tmp_path / "a" / "calibration.json").read_text())
+    assert (tmp_path / "a" / "calibration.png").stat().st_size > 1000
+    (cell,) = doc["cells"]
+    assert len(cell["robots"]) == 3 and len(cell["poor"]) == 1
+    for e in cell["robots"]:
+        assert {"robot", "profile", "ratio_mean", "ratio_std", "n", "ratio_by_leg"} <= set(e)
+        assert e["n"] == 4 and sum(b["n"] for b in e["ratio_by_leg"]) == 4
+        assert [b["leg_min_m"] for b in e["ratio_by_leg"]] == [1.0, 5.0]
+    poor = cell["poor"][0]
+    assert cell["robots"][poor]["profile"]["profile"] == "wheel_radius"
+    good = [e["ratio_mean"] for e in cell["robots"] if e["robot"] != poor]
+    assert cell["robots"][poor]["ratio_mean"] > max(good) + 0.1  # smaller wheels: slower
+    # deterministic: same seed, same file
+    assert main(["-q", "calibrate", str(cfg_path), "--out", str(tmp_path / "b")]) == 0
+    assert (tmp_path / "a" / "calibration.json").read_bytes() == (tmp_path / "b" / "calibration.json").read_bytes()
+
+
+def test_calibrate_refuses_factor_robots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cfg_path = tmp_path / "c.yaml"
+    cfg_path.write_text(yaml.safe_dump({"name": "x"}))
+    assert main(["calibrate", str(cfg_path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("mrta: error: profiles.mode: expected 'physical'")
+
+
+def test_calibrated_scalar_is_the_true_factor_and_the_kinematic_factor() -> None:
+    cfg = config_from_dict(DOC)
+    team = cell_team(cfg, Cell(1.0, 1))
+    (poor,) = team.poor
+    assert team.profiles[poor] is not None and team.profiles[poor].profile == "wheel_radius"
+    assert team.true_factors[poor] > 1.1 and all(1.0 <= f < 1.06 for i, f in enumerate(team.true_factors)
+                                                   if i != poor)
+    sc = make_scenario(cfg, team, generator(0, "x"))
+    # the kinematic backend runs every robot at its calibrated scalar, no per-task noise
+    np.testing.assert_array_equal(sc.factor_table, np.repeat(team.true_factors[:, None], len(sc.tasks), 1))
+    assert sc.world(cfg).profiles == team.profiles
+
+
+def test_legs_follow_the_documented_distribution() -> None:
+    cfg = config_from_dict({**DOC, "arena": {"size": 50.0},
+                            "profiles": {"mode": "physical", "calibration": {"legs": 200}}})
+    pts = np.array([(25.0, 25.0), *leg_targets(cfg, 0)])
+    lengths = np.hypot(*np.diff(pts, axis=0).T)
+    assert lengths.min() >= 1.0 and lengths.max() <= 30.0
+    assert 0.9 <= pts.min() and pts.max() <= 49.0
+    assert leg_targets(cfg, 0) == leg_targets(cfg, 0) and leg_targets(cfg, 0) != leg_targets(cfg, 1)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"robots": [{"robot": 0, "profile": "payloadd"}]}, "profiles.robots[0].profile: 'payloadd' is not one of"),
+    ({"robots": [{"robot": 5}]}, "profiles.robots: expected robot indices < team.n_robots (3), got 5"),
+    ({"ranges": {"battery": [10.0]}}, "profiles.ranges.battery: expected [lo, hi]"),
+    ({"ranges": {"payload": [-1.0, 2.0]}}, "profiles.ranges.payload: expected a value > 0"),
+    ({"robots": [{"robot": 0, "value": 0}]}, "profiles.robots[0].value: expected a value > 0"),
+    ({"mode": "phys"}, "profiles.mode: 'phys' is not one of factor, physical"),
+    ({"calibration": {"leg_max": 30.0}}, "profiles.calibration.leg_max: expected a value <= 0.9 x arena.size"),
+    ({"robots": [{"robot": 0}, {"robot": 1}]}, "experiment.n_poor: expected counts >= len(profiles.robots) (2)"),
+])
+def test_profile_keys_are_validated(change: dict, message: str) -> None:
+    doc = {**DOC, "profiles": {"mode": "physical", **change}}
+    with pytest.raises(ConfigError) as err:
+        config_from_dict(doc, "f.yaml")
+    assert str(err.value).startswith("f.yaml: " + message), str(err.value)
