@@ -199,11 +199,18 @@ def test_yaml_oddities(text: str, expected: str, tmp_path: Path) -> None:
     assert expected in str(info.value)
 
 
-def test_merge_keys_may_be_overridden(tmp_path: Path) -> None:
+@pytest.mark.parametrize("text", [
+    "team:\n  <<: {n_robots: 3, factor_sigma: 0.2}\n  n_robots: 8\n",  # would override silently
+    "base: &b {n_robots: 3}\nteam:\n  <<: *b\n",
+])
+def test_merge_keys_are_refused_with_one_line(tmp_path: Path, text: str) -> None:
     path = tmp_path / "merge.yaml"
-    path.write_text("team:\n  <<: {n_robots: 3, factor_sigma: 0.2}\n  n_robots: 8\n", encoding="utf-8")
-    cfg = load_config(path)
-    assert cfg.team.n_robots == 8 and cfg.team.factor_sigma == 0.2
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: malformed YAML at line ") and "\n" not in msg
+    assert "merge keys ('<<') are not supported" in msg
 
 
 def test_messages_are_bounded() -> None:

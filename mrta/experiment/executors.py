@@ -10,14 +10,13 @@ cancelled, so shutting down never waits for a long job.
 from __future__ import annotations
 
 import logging
-import multiprocessing as mp
 import os
-import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from typing import Any
 
 from mrta.errors import MrtaError
+from mrta.experiment.workers import init_worker, pool_context
 
 log = logging.getLogger(__name__)
 
@@ -40,22 +39,18 @@ class SerialExecutor:
             yield fn(item)
 
 
-def _ignore_sigint() -> None:
-    """Pool worker initializer: Ctrl-C is the parent's business (it terminates us)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 class LocalPoolExecutor:
-    """A pool of ``workers`` processes (fork), at most 2 jobs in flight per worker."""
+    """A pool of ``workers`` processes, at most 2 jobs in flight per worker. Workers die
+    with this process and start by :func:`mrta.experiment.workers.pool_context` (fork on
+    Linux, spawn elsewhere, ``MRTA_START_METHOD`` to choose)."""
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self._pool: ProcessPoolExecutor | None = None
 
     def __enter__(self) -> LocalPoolExecutor:
-        ctx = mp.get_context("fork")
-        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx,
-                                         initializer=_ignore_sigint)
+        self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=pool_context(),
+                                         initializer=init_worker, initargs=(os.getpid(),))
         return self
 
     def __exit__(self, *exc: Any) -> None:

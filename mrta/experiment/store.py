@@ -56,6 +56,27 @@ def atomic_write(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+_HELD_LOCKS: set[int] = set()  # fds of the folder locks this process holds
+
+
+def _drop_locks_in_child() -> None:
+    """After ``fork``: point the inherited lock fds at /dev/null so a child (a pool worker)
+    never keeps a parent's folder lock alive; the fd numbers stay valid for the file
+    objects that own them."""
+    if not _HELD_LOCKS:
+        return
+    null = os.open(os.devnull, os.O_RDONLY)
+    try:
+        for fd in _HELD_LOCKS:
+            os.dup2(null, fd, inheritable=False)
+    finally:
+        os.close(null)
+    _HELD_LOCKS.clear()
+
+
+os.register_at_fork(after_in_child=_drop_locks_in_child)
+
+
 class RunStore:
     """Append-only store of finished runs in ``folder/runs.jsonl``."""
 
@@ -74,6 +95,7 @@ class RunStore:
             raise MrtaError(f"{self.path.parent}: another 'mrta run' is writing here; wait for it "
                             "or use another --out") from None
         self._lock = fh
+        _HELD_LOCKS.add(fh.fileno())
 
     def load(self) -> dict[tuple[float, int, str, int], dict[str, Any]]:
         """Finished rows by key. A torn final line is dropped; a corrupt line elsewhere
@@ -121,6 +143,7 @@ class RunStore:
             self._fh.close()
             self._fh = None
         if self._lock is not None:
+            _HELD_LOCKS.discard(self._lock.fileno())
             self._lock.close()  # releases the flock
             self._lock = None
 
