@@ -19,12 +19,12 @@ from mrta.episode.allocation import Allocation
 from mrta.episode.dispatch import CompositeObserver
 from mrta.episode.ledger import Ledger
 from mrta.estimator import leg_model
-from mrta.world import make_world
 from mrta.learning.bank import LearnerBank
 from mrta.motion.base import Completion, Event, Failure, MotionBackend, Task
 from mrta.observers import EpisodeObserver
 from mrta.records import EpisodeResult, EpisodeStart
 from mrta.scenario import Scenario, Team
+from mrta.world import make_world
 
 
 def episode_time_cap(cfg: Config, scenario: Scenario) -> float:
