@@ -225,11 +225,34 @@ def test_learned_file_of_another_team(finished: Path, tmp_path: Path,
     assert_one_line_error(rc, err, "no cell mu=3, n_poor=1")
 
 
-def test_good_learned_file_works(finished: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    rc, out, err = run_cli([*EPISODE, "--strategy", "policy_learner", "--learned",
-                            str(finished / "learned_factors.json")], capsys)
-    assert rc == 0, err
-    assert json.loads(out)["tasks_total"] == 9
+def test_good_learned_file_is_the_policy_used(finished: Path, tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    """The episode starts from the file's thetas: the same result as evaluation_run with
+    those factors, and another result once the file's thetas are changed."""
+    from mrta.config import load_config
+    from mrta.experiment.protocol import Cell, LearnedFactors, cell_team, evaluation_run
+    from mrta.motion.kinematic import KinematicBackend
+
+    doc = json.loads((finished / "learned_factors.json").read_text())
+    (cell_doc,) = [c for c in doc["cells"] if c["mu"] == 2.0 and c["n_poor"] == 1]
+    imposed = {**cell_doc, "policy": [3.0, 0.5, 2.0], "team_view": [3.0, 0.5, 2.0]}
+    assert imposed["policy"] != cell_doc["policy"]
+    edited = tmp_path / "edited.json"
+    edited.write_text(json.dumps({"cells": [imposed]}), encoding="utf-8")
+    cfg, cell = load_config(TINY), Cell(2.0, 1)
+    team = cell_team(cfg, cell)
+    for lf_doc, path in ((cell_doc, finished / "learned_factors.json"), (imposed, edited)):
+        rc, out, err = run_cli([*EPISODE, "--strategy", "policy_learner", "--learned", str(path)],
+                               capsys)
+        assert rc == 0, err
+        got = json.loads(out)
+        assert got["learned_factors"] == lf_doc["team_view"]
+        want = evaluation_run(cfg, cell, team, LearnedFactors.from_json(lf_doc), "policy_learner",
+                              0, KinematicBackend()).summary()
+        assert {k: got[k] for k in want} == json.loads(json.dumps(want))
+        if lf_doc is imposed:
+            assert got["thetas"] != pytest.approx(cell_doc["team_view"], abs=0.2)
+            assert got["thetas"] == pytest.approx(imposed["team_view"], abs=0.3)
 
 
 # -- resuming a results folder --------------------------------------------------------

@@ -117,15 +117,51 @@ def test_same_seed_gives_byte_identical_outputs(tmp_path, small_cfg: Config) -> 
     assert (a / "runs.csv").read_bytes() != (c / "runs.csv").read_bytes()
 
 
-def test_common_random_numbers_across_strategies(tmp_path, small_cfg: Config) -> None:
-    import csv
+class _WorldSpy(KinematicBackend):
+    """Keeps every world it is reset to (initial poses, per-task factor table)."""
 
-    run_experiment(small_cfg, tmp_path, workers=1, progress=False)
-    rows = list(csv.DictReader((tmp_path / "runs.csv").open()))
-    # every strategy completes the same task set of each run: same tasks_total per run
-    by_run: dict = {}
-    for r in rows:
-        by_run.setdefault((r["mu"], r["n_poor"], r["run"]), set()).add(r["tasks_total"])
-    assert all(len(v) == 1 for v in by_run.values())
-    strategies = {r["strategy"] for r in rows}
-    assert strategies == set(small_cfg.experiment.strategies)
+    def __init__(self) -> None:
+        super().__init__()
+        self.worlds: list = []
+
+    def reset(self, world) -> None:  # type: ignore[no-untyped-def]
+        self.worlds.append(world)
+        super().reset(world)
+
+
+def test_common_random_numbers_across_strategies(small_cfg: Config) -> None:
+    """Run k of every strategy sees the same world: initial poses, task targets and
+    announcement times, per-task factors; a different run sees another world."""
+    from mrta.experiment.protocol import evaluation_run
+    from mrta.observers import EpisodeObserver
+
+    class Starts(EpisodeObserver):
+        def __init__(self) -> None:
+            self.starts: list = []
+
+        def on_start(self, start) -> None:  # type: ignore[no-untyped-def]
+            self.starts.append(start)
+
+    cell = Cell(2.0, 2)
+    team = cell_team(small_cfg, cell)
+    lf = learning_phase(small_cfg, cell)
+    seen = {}
+    for strategy in small_cfg.experiment.strategies:
+        for run in (0, 1):
+            spy, starts = _WorldSpy(), Starts()
+            evaluation_run(small_cfg, cell, team, lf, strategy, run, spy, [starts])
+            (world,), (start,) = spy.worlds, starts.starts
+            seen[strategy, run] = (world.initial_poses, world.factor_table,
+                                   [(t.task_id, t.origin, t.x, t.y, t.announce_time)
+                                    for t in start.tasks])
+    assert len(small_cfg.experiment.strategies) == 4
+    for run in (0, 1):
+        ref_poses, ref_table, ref_tasks = seen["naive", run]
+        assert np.any(ref_table != 1.0)  # the poor robots' per-task factors are drawn
+        for strategy in small_cfg.experiment.strategies:
+            poses, table, tasks = seen[strategy, run]
+            assert np.array_equal(poses, ref_poses), strategy
+            assert np.array_equal(table, ref_table), strategy
+            assert tasks == ref_tasks, strategy
+    assert not np.array_equal(seen["naive", 0][0], seen["naive", 1][0])
+    assert not np.array_equal(seen["naive", 0][1], seen["naive", 1][1])

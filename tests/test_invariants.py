@@ -186,6 +186,32 @@ def test_naive_equals_known_state_without_poor_performers(world: tuple[Config, T
     assert naive.total_cost == known.total_cost
 
 
+class Auctions(EpisodeObserver):
+    def __init__(self) -> None:
+        self.records: list[AuctionRecord] = []
+
+    def on_auction(self, record: AuctionRecord) -> None:
+        self.records.append(record)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(world=worlds(poor="some"), strategy=st.sampled_from(["naive", "known_state"]))
+def test_adjusted_bids_are_raw_bids_times_the_strategys_factor(
+        world: tuple[Config, Team, Scenario], strategy: str) -> None:
+    """known_state multiplies robot r's raw bid by its own true f_r (not the auctioneer's),
+    naive by 1; the winner is the lowest id among the minimal adjusted bids. With poor
+    robots (f != 1) a wrong factor or a swapped index changes the records."""
+    cfg, team, sc = world
+    auctions = Auctions()
+    run_episode(cfg, sc, team, strategy, KinematicBackend(), None, [auctions])
+    f = team.true_factors if strategy == "known_state" else np.ones(team.n_robots)
+    for rec in auctions.records:
+        assert rec.adjusted_bids == {r: b * float(f[r]) for r, b in rec.raw_bids.items()}
+        if rec.bidders:
+            best = min(rec.adjusted_bids.values())
+            assert rec.winner == min(r for r, b in rec.adjusted_bids.items() if b == best)
+
+
 def test_ledger_catches_a_double_award() -> None:
     """The checker itself can fail: a task awarded twice without a failure is caught."""
     ledger = Ledger(cooperative=True)

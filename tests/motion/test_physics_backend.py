@@ -80,7 +80,8 @@ def test_good_robot_takes_its_estimate(backend: PhysicsBackend, dist: float, yaw
     est, _ = leg_time(2.0, 5.0, yaw, 2.0 + dist, 5.0, dwell, MotionParams())
     backend.assign(0, Task(0, 0, 2.0 + dist, 5.0, dwell, 0.0), 0)
     t = completions(backend.run_until_idle(100.0))[0]
-    assert abs(t / est - 1.0) < 0.10
+    # measured +1.1 % .. +1.6 % (acceleration and the arrival tolerance); never faster
+    assert 0.0 <= t / est - 1.0 < 0.03
 
 
 @pytest.mark.parametrize("factor", [2.0, 3.0])
@@ -89,7 +90,7 @@ def test_poor_robot_is_slow_in_the_physics(backend: PhysicsBackend, factor: floa
     est, _ = leg_time(2.0, 5.0, 0.5, 12.0, 5.0, 5.0, MotionParams())
     backend.assign(0, Task(0, 0, 12.0, 5.0, 5.0, 0.0), 0)
     t = completions(backend.run_until_idle(200.0))[0]
-    assert 0.9 * factor <= t / est <= 1.1 * factor
+    assert abs(t / (est * factor) - 1.0) < 0.015  # measured +0.5 % for f = 2 and 3
     assert backend.nominal_remaining(0) == 0.0
 
 
@@ -134,7 +135,8 @@ def test_disabled_wheels_are_detected_as_a_stall() -> None:
         with pytest.raises(ValueError):
             b.assign(0, Task(3, 0, 5.0, 5.0, 1.0, b.time), 0)
         rest = b.run_until_idle(100.0)  # the others carry on; the episode ends
-        assert completions(rest) == {2: pytest.approx(completions(rest)[2])} and b.is_idle()
+        est, _ = leg_time(2.0, 8.0, 0.0, 12.0, 8.0, 1.0, MotionParams())
+        assert completions(rest) == {2: pytest.approx(est, rel=0.03)} and b.is_idle()  # +1.1 %
     finally:
         b.close()
 
@@ -201,13 +203,17 @@ def test_robot_collisions_off_and_on() -> None:
     assert [(type(e), e.reason) for e in blocked] == [(Failure, "stall")]
 
 
-def test_bench_physics_reports_speed_and_dt_sensitivity() -> None:
+def test_bench_physics_compares_the_configured_dt_with_the_fine_one() -> None:
     from mrta.motion.physics import bench_physics
+    from mrta.motion.physics.bench import FINE_DT
 
-    out = bench_physics(Config(physics=CFG), n_robots=2, seconds=5.0, repeats=1)  # or CFG
-    for key in ("real_time_factor", "physics_share", "bare_steps_per_s", "dt_max_rel_diff"):
-        assert out[key] > 0
-    assert out["dt_tasks_missing"] == 0 and out["dt_max_rel_diff"] < 0.02
+    out = bench_physics(Config(physics=CFG), n_robots=2, seconds=5.0, repeats=1)
+    assert (out["n_robots"], out["seconds"], out["dt"], out["fine_dt"]) == (2, 5.0, CFG.dt, FINE_DT)
+    assert out["dt_tasks_compared"] == 9 and out["dt_tasks_missing"] == 0  # 3 robots x 3 tasks
+    assert 0.0 < out["dt_max_rel_diff"] < 0.02  # two different dts: close, not identical
+    same = bench_physics(Config(physics=dataclasses.replace(CFG, dt=FINE_DT)), n_robots=2,
+                         seconds=1.0, repeats=1)
+    assert same["dt_max_rel_diff"] == 0.0 and same["dt_max_abs_diff"] == 0.0  # deterministic
 
 
 def test_bad_faults_are_rejected(backend: PhysicsBackend) -> None:

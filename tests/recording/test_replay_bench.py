@@ -66,13 +66,30 @@ def test_cli_episode_record(tmp_path, capsys):
         pytest.approx(doc["thetas"][0])
 
 
-def test_record_overhead_keys(cfg):
-    from mrta.recording.bench import record_overhead
+def test_record_overhead_measures_recorded_against_plain_episodes(cfg, monkeypatch):
+    """A fake clock: plain episodes take 10 ms, recorded ones 13 ms -> overhead 0.3; the
+    recorded episodes are the ones handed a RerunRecorder."""
+    from types import SimpleNamespace
 
+    import mrta.recording.bench as rbench
+    from mrta.recording.recorder import RerunRecorder
+
+    now = [0.0]
+    seen: list[tuple[int, bool]] = []
+
+    def fake_run(cfg_, cell, team, learned, strategy, k, backend, observers=()):
+        recorded = any(isinstance(o, RerunRecorder) for o in observers)
+        seen.append((k, recorded))
+        now[0] += 0.013 if recorded else 0.010
+
+    monkeypatch.setattr(rbench, "evaluation_run", fake_run)
+    monkeypatch.setattr(rbench, "time", SimpleNamespace(perf_counter=lambda: now[0]))
     small = replace(cfg, **{"team.n_robots": 3, "tasks.per_robot": 5, "learning.learning_auctions": 30})
-    d = record_overhead(small, episodes=1)
-    assert set(d) == {"record_overhead", "ms_per_episode_recorded", "ms_per_episode_unrecorded"}
-    assert d["ms_per_episode_recorded"] > 0 and d["ms_per_episode_unrecorded"] > 0
+    d = rbench.record_overhead(small, episodes=3)
+    assert d["ms_per_episode_unrecorded"] == pytest.approx(10.0)
+    assert d["ms_per_episode_recorded"] == pytest.approx(13.0)
+    assert d["record_overhead"] == pytest.approx(0.3)
+    assert seen == [(0, False), (0, True), (1, False), (1, True), (2, False), (2, True)]
 
 
 def test_record_runs(cfg, tmp_path):

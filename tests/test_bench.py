@@ -1,0 +1,34 @@
+"""mrta bench's episode timing (a fake clock: no timed asserts) and its flags."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import pytest
+
+import mrta.bench as bench
+from mrta.config import Config, replace
+
+
+def test_time_episodes_reports_median_quartiles_and_real_time_factor(monkeypatch) -> None:
+    walls = iter([0.004, 0.008, 0.006, 0.012, 0.002])  # s per episode, in run order
+    now = [0.0]
+    runs: list[int] = []
+
+    def fake_run(cfg, cell, team, learned, strategy, k, backend, observers=()):
+        runs.append(k)
+        now[0] += next(walls)
+        return SimpleNamespace(sim_time=100.0 * (k + 1))
+
+    monkeypatch.setattr(bench, "evaluation_run", fake_run)
+    monkeypatch.setattr(bench, "time", SimpleNamespace(perf_counter=lambda: now[0]))
+    cfg = replace(Config(), **{"team.n_robots": 3, "tasks.per_robot": 4,
+                               "learning.learning_auctions": 20})
+    d = bench.time_episodes(cfg, 5)
+    assert runs == [0, 1, 2, 3, 4]
+    assert d["ms_per_episode"] == pytest.approx(6.0)
+    assert (d["ms_per_episode_q1"], d["ms_per_episode_q3"]) == (pytest.approx(3.0),
+                                                              pytest.approx(10.0))
+    assert d["episodes"] == 5 and d["sim_s_per_episode"] == 300.0
+    # sim / wall per episode: 25000, 25000, 50000, 33333, 250000 -> median 33333
+    assert d["real_time_factor"] == pytest.approx(100_000.0 / 3)
