@@ -26,6 +26,10 @@ STRATEGIES = ("naive", "known_state", "policy_learner", "no_cooperation")
 INSERTION_RULES = ("append", "cheapest")
 REWARD_SHAPES = ("gaussian", "triangular", "log_gaussian")
 LEARNER_SCOPES = ("centralized", "per_auctioneer")
+LEARNERS = ("pgrl", "running_mean", "ewma", "bayes")  # mrta.learning.estimators.LEARNERS
+SHARING = ("none", "gossip")
+CHANGE_DETECTORS = ("none", "cusum")  # mrta.learning.drift.DETECTORS
+DEGRADATION_KINDS = ("step", "ramp", "recovery")
 BACKENDS = ("kinematic", "physics")
 
 
@@ -45,6 +49,20 @@ def _f(default: Any, **spec: Any) -> Any:
 
 
 @dataclass(frozen=True)
+class DegradationConfig:
+    """One change of a robot's mean factor over episode time (s), applied in order of
+    ``start``: ``step`` jumps to ``to`` at ``start``; ``ramp`` goes linearly from the
+    factor at ``start`` to ``to`` at ``end``; ``recovery`` returns the same way (a step
+    when ``end`` <= ``start``) to the robot's drawn factor f_i."""
+
+    robot: int = _f(0, lo=0, doc="robot id")
+    kind: str = _f("step", choices=DEGRADATION_KINDS)
+    start: float = _f(0.0, lo=0.0, doc="s of episode time")
+    end: float = _f(0.0, lo=0.0, doc="s; end of a ramp or recovery")
+    to: float = _f(1.0, lo=0.0, lo_open=True, doc="factor reached (step, ramp)")
+
+
+@dataclass(frozen=True)
 class TeamConfig:
     """Team: size and how poor performers are drawn (f_i ~ N(mu, factor_sigma))."""
 
@@ -52,6 +70,7 @@ class TeamConfig:
     factor_sigma: float = _f(0.1, lo=0.0, doc="std of a poor performer's mean factor f_i")
     task_factor_sigma: float = _f(0.1, lo=0.0, doc="std of the per-task factor around f_i")
     min_factor: float = _f(0.1, lo=0.0, lo_open=True, doc="lower clip of any drawn factor")
+    degradation: list[DegradationConfig] = _f([], doc="factor schedules (kinematic backend)")
 
 
 @dataclass(frozen=True)
@@ -93,6 +112,15 @@ class RewardConfig:
 
 
 @dataclass(frozen=True)
+class ChangeDetectionConfig:
+    """CUSUM on ln(observed ratio / theta) (:mod:`mrta.learning.drift`)."""
+
+    method: str = _f("none", choices=CHANGE_DETECTORS)
+    slack: float = _f(0.05, lo=0.0, doc="k, ln units: drift tolerated without evidence")
+    threshold: float = _f(0.5, lo=0.0, lo_open=True, doc="h, ln units: alarm level")
+
+
+@dataclass(frozen=True)
 class LearningConfig:
     """PGRL (paper Fig. 1) settings and the learn -> evaluate protocol."""
 
@@ -103,6 +131,14 @@ class LearningConfig:
     eval_epsilon: float = _f(0.1, lo=0.0, lo_open=True, doc="reduced epsilon online in evaluation")
     learning_auctions: int = _f(1000, lo=0, doc="auctions in the learning phase")
     scope: str = _f("centralized", choices=LEARNER_SCOPES)
+    learner: str = _f("pgrl", choices=LEARNERS, doc="cost-factor learner (mrta.learning.estimators)")
+    score_all_proposals: bool = _f(False, doc="pgrl: score every proposal on each observation")
+    half_life: float = _f(20.0, lo=0.0, lo_open=True,
+                          doc="observations; ewma weight and bayes evidence halve over it")
+    bayes_sigma: float = _f(0.1, lo=0.0, lo_open=True, doc="bayes: std of ln(observed ratio)")
+    sharing: str = _f("none", choices=SHARING,
+                      doc="per_auctioneer: gossip feeds each observation to auctioneers in range")
+    change_detection: ChangeDetectionConfig = field(default_factory=ChangeDetectionConfig)
     theta_min: float = _f(0.05, lo=0.0, lo_open=True, doc="guard: theta is clipped to this")
     theta_max: float = _f(100.0, lo=0.0, lo_open=True, doc="guard: theta is clipped to this")
     reward: RewardConfig = field(default_factory=RewardConfig)
@@ -192,6 +228,8 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
         (inner,) = typing.get_args(tp)
         if not isinstance(value, list):
             raise ConfigError(f"{where}: expected {_type_name(tp)}, got {_show(value)}")
+        if dataclasses.is_dataclass(inner):
+            return [_build(inner, v, f"{where}[{i}]") for i, v in enumerate(value)]
         return [_coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value)]
     if tp is bool:
         if not isinstance(value, bool):
@@ -278,6 +316,21 @@ def _cross_checks(cfg: Config) -> None:
         raise ConfigError(f"learning.initial_theta: expected a value in [learning.theta_min, "
                           f"learning.theta_max] = [{lr.theta_min:g}, {lr.theta_max:g}], "
                           f"got {lr.initial_theta:g}")
+    for i, d in enumerate(cfg.team.degradation):
+        where = f"team.degradation[{i}]"
+        if d.robot >= cfg.team.n_robots:
+            raise ConfigError(f"{where}.robot: expected a robot id < team.n_robots "
+                              f"({cfg.team.n_robots}), got {d.robot}")
+        if d.kind == "ramp" and d.end <= d.start:
+            raise ConfigError(f"{where}.end: expected a time after start ({d.start:g} s) for a "
+                              f"ramp, got {d.end:g}")
+    if cfg.team.degradation and cfg.backend != "kinematic":
+        raise ConfigError(f"team.degradation: supported on the kinematic backend only, got "
+                          f"backend {cfg.backend!r}")
+    if lr.sharing != "none" and lr.scope != "per_auctioneer":
+        raise ConfigError(f"learning.sharing: {lr.sharing!r} needs learning.scope "
+                          f"'per_auctioneer' (a centralized learner shares everything), got "
+                          f"{lr.scope!r}")
     ex = cfg.experiment
     for key in ("mus", "n_poor", "strategies"):
         items = getattr(ex, key)

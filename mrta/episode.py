@@ -75,6 +75,8 @@ class _Engine:
         self.robot_costs = [0.0] * self.n
         self.robot_tasks = [0] * self.n
         self.awards: dict[int, tuple[float, float, float, int]] = {}  # task -> (t, raw, adj, auctioneer)
+        # the head task's leg of each robot: (start time s, nominal leg time s) -> learning signal
+        self.leg_start: list[tuple[float, float] | None] = [None] * self.n
         self.assignments: dict[int, int] = {}
         self.completions: list[CompletionRecord] = []
         self.done: set[int] = set()
@@ -130,12 +132,16 @@ class _Engine:
             o.on_queue(t, robot, len(self.plans[robot]))
 
     def _complete(self, ev: Completion) -> None:
-        task = self.plans[ev.robot].pop_head(ev.task_id)
+        plan = self.plans[ev.robot]
+        task = plan.pop_head(ev.task_id)
         if ev.task_id in self.done:
             raise RuntimeError(f"task {ev.task_id} completed twice")
         self.done.add(ev.task_id)
         t_award, raw, adj, auctioneer = self.awards[ev.task_id]
         actual = ev.time - t_award
+        leg = self.leg_start[ev.robot]
+        observed = (ev.time - leg[0]) / leg[1] if leg is not None and leg[1] > 0 else float("nan")
+        self.leg_start[ev.robot] = (ev.time, plan.legs[0]) if plan.tasks else None
         reward = self.cfg.tasks.reward
         self.total_reward += reward
         self.robot_tasks[ev.robot] += 1
@@ -143,8 +149,14 @@ class _Engine:
             self._close_busy(ev.robot, ev.time)
         rec = CompletionRecord(ev.time, ev.robot, ev.task_id, task.origin, actual, raw, adj, reward)
         self.completions.append(rec)
-        if self.strategy.learns and self.bank is not None and raw > 0:
-            self.bank.observe(auctioneer, ev.robot, actual / raw)
+        if self.strategy.learns and self.bank is not None:
+            # observed cost factor (paper Fig. 3): the robot's own execution of this task,
+            # from the start of its leg to completion, over the nominal estimate of that leg
+            near: Sequence[int] = ()
+            if self.bank.shares:
+                near = robots_in_range(auctioneer, self.backend.pose_list(), self.alive,
+                                       self.cfg.auction.comm_range)
+            self.bank.observe(auctioneer, ev.robot, observed, near)
             theta = self.bank.team_view()[ev.robot] if self.observers else 0.0
             for o in self.observers:
                 o.on_theta(ev.time, ev.robot, float(theta))
@@ -168,6 +180,7 @@ class _Engine:
     def _fail(self, ev: Failure) -> None:
         self.alive[ev.robot] = False
         self.robot_failures += 1
+        self.leg_start[ev.robot] = None
         lost = self.plans[ev.robot].clear()
         if [t.task_id for t in lost] != list(ev.task_ids):
             raise RuntimeError(f"robot {ev.robot} failed with {ev.task_ids}, plan had "
@@ -189,6 +202,8 @@ class _Engine:
         if not plan.tasks:
             self.busy_since[robot] = t
         plan.insert(task, bid.position, pose, bid)
+        if len(plan.tasks) == 1:
+            self.leg_start[robot] = (t, plan.legs[0])
         self.backend.assign(robot, task, bid.position)
         self.awards[task.task_id] = (t, bid.seconds, adj, auctioneer)
         self.assignments[task.task_id] = robot

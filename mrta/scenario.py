@@ -14,6 +14,7 @@ import numpy as np
 
 from mrta.config import Config
 from mrta.motion.base import Fault, MotionParams, Task, WorldSpec
+from mrta.motion.degradation import FactorChange, RobotSchedule
 
 
 @dataclass(frozen=True)
@@ -54,11 +55,29 @@ class Scenario:
     tasks: tuple[Task, ...]
     factor_table: np.ndarray
     faults: tuple[Fault, ...] = ()
+    schedules: tuple[RobotSchedule, ...] = ()
+    clock_offset: float = 0.0  # s: where this episode starts on the schedules' clock
 
     def world(self, cfg: Config, time_cap: float = float("inf")) -> WorldSpec:
         motion = MotionParams(cfg.robot.speed, cfg.robot.turn_rate, cfg.robot.count_rotation)
         return WorldSpec(self.initial_poses, self.factor_table, cfg.arena.size, motion,
-                         self.faults, time_cap)
+                         self.faults, time_cap, self.schedules, self.clock_offset)
+
+    def true_factor(self, robot: int, base: float, t: float) -> float:
+        """Robot's mean factor at episode time ``t`` s (``base`` = its drawn f_i)."""
+        for s in self.schedules:
+            if s.robot == robot:
+                return s.factor(self.clock_offset + t)
+        return base
+
+
+def team_schedules(cfg: Config, team: Team) -> tuple[RobotSchedule, ...]:
+    """``team.degradation`` as one schedule per robot that has changes."""
+    by_robot: dict[int, list[FactorChange]] = {}
+    for d in sorted(cfg.team.degradation, key=lambda d: (d.robot, d.start)):
+        by_robot.setdefault(d.robot, []).append(FactorChange(d.kind, d.start, d.end, d.to))
+    return tuple(RobotSchedule(r, float(team.true_factors[r]), tuple(ch))
+                 for r, ch in sorted(by_robot.items()))
 
 
 def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
@@ -90,4 +109,4 @@ def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
     table = np.ones((n, len(tasks)))
     for i in team.poor:
         table[i] = np.maximum(team.true_factors[i] + noise[i], cfg.team.min_factor)
-    return Scenario(poses, tasks, table, faults)
+    return Scenario(poses, tasks, table, faults, team_schedules(cfg, team))

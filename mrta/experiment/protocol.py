@@ -8,6 +8,7 @@ numbers) — and its online learner from ("run", mu, n_poor, k, "learner").
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Sequence
@@ -51,21 +52,26 @@ def cell_team(cfg: Config, cell: Cell) -> Team:
 
 
 class ThetaTrace(EpisodeObserver):
-    """Collects (robot, evaluation number of that robot, theta) after every learner update."""
+    """Collects (robot, evaluation number of that robot, theta) after every learner update,
+    and the time of each (s on the phase's clock: ``offset`` + episode time) in ``times``."""
 
     def __init__(self, n_robots: int) -> None:
         self.counts = [0] * n_robots
         self.rows: list[tuple[int, int, float]] = []
+        self.times: list[float] = []
+        self.offset = 0.0
 
     def on_theta(self, time: float, robot: int, theta: float) -> None:
         self.counts[robot] += 1
         self.rows.append((robot, self.counts[robot], theta))
+        self.times.append(self.offset + time)
 
 
 @dataclass
 class LearnedFactors:
     """Outcome of a learning phase. policy: (n_robots,) or (n_robots, n_robots) thetas;
-    trace: (robot, evaluation, theta) rows; auctions: auctions run."""
+    trace: (robot, evaluation, theta) rows; auctions: auctions run; evidence: the
+    observations behind each policy entry (same shape; None = unknown, taken as 0)."""
 
     cell: Cell
     true_factors: list[float]
@@ -74,11 +80,16 @@ class LearnedFactors:
     auctions: int
     episodes: int
     trace: list[tuple[int, int, float]] = field(default_factory=list)
+    evidence: list[Any] | None = None
+    trace_times: list[float] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
-        return {"mu": self.cell.mu, "n_poor": self.cell.n_poor, "true_factors": self.true_factors,
-                "policy": self.policy, "team_view": self.team_view, "auctions": self.auctions,
-                "episodes": self.episodes}
+        doc = {"mu": self.cell.mu, "n_poor": self.cell.n_poor, "true_factors": self.true_factors,
+               "policy": self.policy, "team_view": self.team_view, "auctions": self.auctions,
+               "episodes": self.episodes}
+        if self.evidence is not None:
+            doc["evidence"] = self.evidence
+        return doc
 
     @classmethod
     def untrained(cls, cell: Cell, team: Team) -> LearnedFactors:
@@ -91,7 +102,10 @@ class LearnedFactors:
         """Parse one cell of learned_factors.json; ValueError/KeyError/TypeError when it is
         malformed (factors must be positive finite numbers, one per robot)."""
         lf = cls(Cell(float(d["mu"]), int(d["n_poor"])), list(d["true_factors"]),
-                 list(d["policy"]), list(d["team_view"]), int(d["auctions"]), int(d["episodes"]))
+                 list(d["policy"]), list(d["team_view"]), int(d["auctions"]), int(d["episodes"]),
+                 evidence=list(d["evidence"]) if "evidence" in d else None)
+        if lf.evidence is not None and np.shape(lf.evidence) != np.shape(lf.policy):
+            raise ValueError("evidence must have the shape of the policy")
         n = len(lf.true_factors)
         flat = [x for row in lf.policy for x in (row if isinstance(row, list) else [row])]
         shape_ok = n > 0 and len(lf.team_view) == n and len(lf.policy) == n and (
@@ -119,13 +133,16 @@ def learning_phase(cfg: Config, cell: Cell, backend: MotionBackend | None = None
     trace = ThetaTrace(team.n_robots)
     remaining, episode = cfg.learning.learning_auctions, 0
     per_episode = team.n_robots * cfg.tasks.per_robot
+    clock = 0.0  # s: episodes follow each other on the degradation schedules' clock
     try:
         while remaining > 0 and per_episode > 0:
             rng = generator(cfg.seed, "learn", cell.mu, cell.n_poor, episode)
-            scenario = make_scenario(cfg, team, rng)
+            scenario = dataclasses.replace(make_scenario(cfg, team, rng), clock_offset=clock)
+            trace.offset = clock
             res = run_episode(cfg, scenario, team, "policy_learner", backend, bank,
                               observers=[trace, *observers], max_auctions=remaining)
             remaining -= res.tasks_total
+            clock += res.sim_time
             episode += 1
     finally:
         if own_backend:
@@ -134,14 +151,17 @@ def learning_phase(cfg: Config, cell: Cell, backend: MotionBackend | None = None
     log.info("learned %s after %d auctions: %s", cell.label, done,
              np.round(bank.team_view(), 3).tolist())
     return LearnedFactors(cell, [float(f) for f in team.true_factors], bank.policy().tolist(),
-                          [float(x) for x in bank.team_view()], done, episode, trace.rows)
+                          [float(x) for x in bank.team_view()], done, episode, trace.rows,
+                          evidence=bank.evidence().tolist(), trace_times=trace.times)
 
 
 def eval_bank(cfg: Config, cell: Cell, run: int, learned: LearnedFactors, n_robots: int) -> LearnerBank:
     """The online learner of evaluation run ``run``: starts from the learned policy with
     the reduced epsilon."""
+    evidence = None if learned.evidence is None else np.asarray(learned.evidence, dtype=float)
     return LearnerBank(cfg.learning, n_robots, generator(cfg.seed, "run", cell.mu, cell.n_poor, run, "learner"),
-                       thetas0=np.asarray(learned.policy, dtype=float), epsilon=cfg.learning.eval_epsilon)
+                       thetas0=np.asarray(learned.policy, dtype=float), epsilon=cfg.learning.eval_epsilon,
+                       evidence0=evidence)
 
 
 def evaluation_run(cfg: Config, cell: Cell, team: Team, learned: LearnedFactors, strategy: str,

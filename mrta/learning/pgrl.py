@@ -129,14 +129,24 @@ class PGRL:
 
 
 class CostFactorLearner:
-    """Learns one teammate's cost factor theta (paper Sec. III-B), theta_0 = 1 by default."""
+    """Learns one teammate's cost factor theta (paper Sec. III-B), theta_0 = 1 by default.
+
+    ``score_all``: every proposal of the iteration is scored on each observation (one
+    iteration per observation; balanced by construction); otherwise each observation
+    scores the next proposal of the shuffled block (the paper's one proposal per task).
+    """
+
+    name = "pgrl"
 
     def __init__(self, theta0: float, epsilon: float, eta: float, evaluations: int,
                  reward: RewardFn, rng: np.random.Generator,
-                 theta_min: float = 0.05, theta_max: float = 100.0) -> None:
+                 theta_min: float = 0.05, theta_max: float = 100.0, score_all: bool = False,
+                 evidence0: float = 0.0) -> None:
         self.reward = reward
+        self.score_all = score_all
         self._pgrl = PGRL([theta0], [epsilon], eta, evaluations, rng, bounds=(theta_min, theta_max))
         self.evaluations = 0
+        self._evidence0 = float(evidence0)
         #: the current (unperturbed) policy: what the auctioneer multiplies bids by
         self.theta: float = self._pgrl.theta[0]
 
@@ -144,18 +154,38 @@ class CostFactorLearner:
     def epsilon(self) -> float:
         return self._pgrl.epsilons[0]
 
-    def observe(self, ratio: float) -> bool:
-        """One evaluation from a completed task; ``ratio`` = actual time / raw bid.
+    def evidence(self) -> float:
+        """Observations behind theta (prior evidence plus evaluations)."""
+        return self._evidence0 + self.evaluations
 
-        The pending proposal theta_t is scored by reward(ratio / theta_t). Returns True
-        when the policy was updated.
+    def observe(self, ratio: float) -> bool:
+        """One evaluation from a completed task; ``ratio`` = actual / nominal time.
+
+        The pending proposal theta_t is scored by reward(ratio / theta_t) (with
+        ``score_all``, every proposal of the iteration is). Returns True when the policy
+        was updated.
         """
         if not (math.isfinite(ratio) and ratio > 0):
             return False
         pgrl = self._pgrl
-        proposal = pgrl._proposals[len(pgrl._rewards)][0]
         self.evaluations += 1
-        updated = pgrl.report(self.reward(ratio / proposal))
+        if self.score_all:
+            updated = False
+            for prop in pgrl._proposals[len(pgrl._rewards):]:
+                updated = pgrl.report(self.reward(ratio / prop[0]))
+        else:
+            proposal = pgrl._proposals[len(pgrl._rewards)][0]
+            updated = pgrl.report(self.reward(ratio / proposal))
         if updated:
             self.theta = pgrl.theta[0]
         return updated
+
+    def restart(self, theta: float, evidence: float = 0.0) -> None:
+        """Jump to ``theta`` (a detected change): pending rewards are dropped and a new
+        iteration starts around it."""
+        pgrl = self._pgrl
+        pgrl.theta = [pgrl._clip(float(theta))]
+        pgrl._rewards = []
+        pgrl._start_iteration()
+        self.theta = pgrl.theta[0]
+        self._evidence0 = float(evidence) - self.evaluations

@@ -15,6 +15,8 @@ from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from mrta.motion.degradation import RobotSchedule
+
 
 class Task(NamedTuple):
     """One task: drive to ``(x, y)`` and observe there for ``dwell`` s.
@@ -62,6 +64,8 @@ class WorldSpec:
     factor_table: shape (n_robots, n_tasks); executing task j takes robot i
         ``factor_table[i, j]`` times its nominal time (1.0 for good robots).
     arena_size: side of the square arena [0, size]^2 in m.
+    schedules: per-robot factor changes over time (:mod:`mrta.motion.degradation`),
+        evaluated at ``clock_offset`` + episode time (s) when a leg starts.
     """
 
     initial_poses: np.ndarray
@@ -70,6 +74,9 @@ class WorldSpec:
     motion: MotionParams
     faults: tuple[Fault, ...] = ()
     time_cap: float = float("inf")
+    #: degradation schedules (kinematic backend); evaluated at clock_offset + t
+    schedules: tuple[RobotSchedule, ...] = ()
+    clock_offset: float = 0.0
 
     @property
     def n_robots(self) -> int:

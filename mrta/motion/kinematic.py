@@ -14,6 +14,7 @@ import numpy as np
 
 from mrta.estimator import wrap_angle
 from mrta.motion.base import Completion, Event, Failure, Task, WorldSpec, check_index
+from mrta.motion.degradation import RobotSchedule
 
 
 @dataclass
@@ -51,6 +52,7 @@ class KinematicBackend:
         self._robots: list[_Robot] = []
         self._world: WorldSpec | None = None
         self._faults: list = []
+        self._schedules: dict[int, RobotSchedule] = {}
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -58,6 +60,7 @@ class KinematicBackend:
         self.time = 0.0
         self._robots = [_Robot(float(p[0]), float(p[1]), float(p[2])) for p in world.initial_poses]
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
+        self._schedules = {s.robot: s for s in world.schedules}
 
     def close(self) -> None:
         self._robots = []
@@ -78,6 +81,9 @@ class KinematicBackend:
         task = r.queue[0]
         m = self._world.motion
         f = float(self._world.factor_table[robot, task.task_id])
+        schedule = self._schedules.get(robot)
+        if schedule is not None:
+            f *= schedule.multiplier(self._world.clock_offset + t0)
         dx, dy = task.x - r.x, task.y - r.y
         dist = math.hypot(dx, dy)
         if dist < 1e-9:

@@ -1,0 +1,67 @@
+"""Change detection on observed cost factors: a two-sided CUSUM on ln(ratio / theta).
+
+After Page (1954) and the teammate-monitoring use in Pippin & Christensen's later work:
+each observation gives the residual z = ln(ratio) - ln(theta) of the learner it feeds.
+S+ = max(0, S+ + z - k) and S- = max(0, S- - z - k) accumulate evidence of a factor above
+or below theta beyond the slack k (ln units, k = 0.05 ~ 5 %); when one exceeds the
+threshold h the detector raises an alarm and hands back the change estimate: the mean
+ln(ratio) of the observations since that sum last left zero (the estimated change point).
+The bank then re-bases the learner there (:meth:`Learner.restart`) with the evidence of
+those observations only, so a stale history no longer holds theta back.
+
+Registry: :data:`DETECTORS` (``none``, ``cusum``), selected by
+``learning.change_detection.method``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from mrta.config import ChangeDetectionConfig
+
+
+class Cusum:
+    """Two-sided CUSUM with slack ``slack`` and threshold ``threshold`` (both ln units)."""
+
+    def __init__(self, slack: float, threshold: float) -> None:
+        self.k, self.h = slack, threshold
+        self.up = self.down = 0.0
+        self._up_run: list[float] = []
+        self._down_run: list[float] = []
+        self.alarms = 0
+
+    def update(self, ratio: float, theta: float) -> tuple[float, int] | None:
+        """One observation (ratio > 0) against the learner's current theta (> 0).
+        Returns (factor estimate since the change, observations behind it) on an alarm,
+        else None."""
+        x = math.log(ratio)
+        z = x - math.log(theta)
+        self.up = max(0.0, self.up + z - self.k)
+        self.down = max(0.0, self.down - z - self.k)
+        self._up_run = self._up_run + [x] if self.up > 0 else []
+        self._down_run = self._down_run + [x] if self.down > 0 else []
+        if self.up <= self.h and self.down <= self.h:
+            return None
+        run = self._up_run if self.up > self.h else self._down_run
+        self.alarms += 1
+        self.up = self.down = 0.0
+        self._up_run, self._down_run = [], []
+        return math.exp(sum(run) / len(run)), len(run)
+
+
+DetectorFactory = Callable[[ChangeDetectionConfig], Cusum | None]
+
+DETECTORS: dict[str, DetectorFactory] = {
+    "none": lambda cfg: None,
+    "cusum": lambda cfg: Cusum(cfg.slack, cfg.threshold),
+}
+
+
+def make_detector(cfg: ChangeDetectionConfig) -> Cusum | None:
+    """The detector ``cfg.method`` (None for ``none``); KeyError for an unknown name."""
+    try:
+        factory = DETECTORS[cfg.method]
+    except KeyError:
+        raise KeyError(f"unknown change detector {cfg.method!r}; valid: {', '.join(DETECTORS)}") from None
+    return factory(cfg)

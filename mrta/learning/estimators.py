@@ -1,0 +1,211 @@
+"""Cost-factor learners behind one interface, looked up by name (``learning.learner``).
+
+Each learner keeps one teammate's factor theta (what an auctioneer multiplies that robot's
+bids by) and is fed one observed cost factor per completed task, ``ratio`` = the robot's
+actual execution time of the task / its nominal estimate of that execution (s / s). All
+of them ignore a ratio that is not a positive finite number and keep theta inside
+``[theta_min, theta_max]``.
+
+- ``pgrl``: the paper's policy-gradient learner (:class:`~mrta.learning.pgrl.CostFactorLearner`);
+- ``running_mean``: the mean of every ratio (theta_0 until the first one);
+- ``ewma``: exponentially weighted mean, weight of a ratio halves every ``half_life`` ratios;
+- ``bayes``: conjugate normal on ln(ratio) (known std ``bayes_sigma``), prior N(ln theta_0,
+  bayes_sigma^2 / k0), with exponential forgetting of the evidence (half-life
+  ``half_life`` ratios); theta = exp(posterior mean).
+
+A learner starts with evidence k0 = 0 in a learning phase (theta_0 is only the value
+before the first observation) and with the learned evidence in an evaluation run.
+
+``evidence()`` is the (effective) number of observations behind theta; the bank weights
+per-auctioneer learners by it, and ``restart(theta, evidence)`` re-bases a learner after a
+detected change (:mod:`mrta.learning.drift`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from mrta.config import LearningConfig
+from mrta.learning.pgrl import CostFactorLearner
+from mrta.learning.rewards import make_reward
+
+
+class Learner(Protocol):
+    """One teammate's cost-factor learner."""
+
+    name: str
+    theta: float
+    evaluations: int
+
+    def observe(self, ratio: float) -> bool:
+        """Feed one observed cost factor; True when theta was updated."""
+        ...
+
+    def evidence(self) -> float:
+        """Effective number of observations behind theta."""
+        ...
+
+    def restart(self, theta: float, evidence: float = 0.0) -> None:
+        """Re-base on ``theta`` backed by ``evidence`` observations (after a change)."""
+        ...
+
+
+def _valid(ratio: float) -> bool:
+    return math.isfinite(ratio) and ratio > 0
+
+
+class _Clipped:
+    def __init__(self, theta_min: float, theta_max: float) -> None:
+        self.lo, self.hi = theta_min, theta_max
+
+    def _clip(self, x: float) -> float:
+        return self.lo if x < self.lo else self.hi if x > self.hi else x
+
+
+class RunningMean(_Clipped):
+    """theta = (w0 theta_0 + sum of ratios) / (w0 + n), w0 = prior evidence."""
+
+    name = "running_mean"
+
+    def __init__(self, theta0: float, evidence0: float, theta_min: float, theta_max: float) -> None:
+        super().__init__(theta_min, theta_max)
+        self._sum = float(theta0) * evidence0
+        self._weight = float(evidence0)
+        self.evaluations = 0
+        self.theta = self._clip(float(theta0))
+
+    def evidence(self) -> float:
+        return self._weight
+
+    def observe(self, ratio: float) -> bool:
+        if not _valid(ratio):
+            return False
+        self.evaluations += 1
+        self._sum += ratio
+        self._weight += 1.0
+        self.theta = self._clip(self._sum / self._weight)
+        return True
+
+    def restart(self, theta: float, evidence: float = 0.0) -> None:
+        self._weight = float(evidence)
+        self._sum = float(theta) * self._weight
+        self.theta = self._clip(float(theta))
+
+
+class Ewma(_Clipped):
+    """theta += alpha (ratio - theta), alpha = 1 - 2^(-1/half_life); evidence saturates
+    at 1 / alpha."""
+
+    name = "ewma"
+
+    def __init__(self, theta0: float, evidence0: float, half_life: float, theta_min: float,
+                 theta_max: float) -> None:
+        super().__init__(theta_min, theta_max)
+        self.alpha = 1.0 - 2.0 ** (-1.0 / half_life)
+        self.evaluations = 0
+        self._evidence = min(float(evidence0), 1.0 / self.alpha)
+        self.theta = self._clip(float(theta0))
+
+    def evidence(self) -> float:
+        return self._evidence
+
+    def observe(self, ratio: float) -> bool:
+        if not _valid(ratio):
+            return False
+        self.evaluations += 1
+        self.theta = self._clip(self.theta + self.alpha * (ratio - self.theta))
+        self._evidence = (1.0 - self.alpha) * self._evidence + 1.0
+        return True
+
+    def restart(self, theta: float, evidence: float = 0.0) -> None:
+        self.theta = self._clip(float(theta))
+        self._evidence = min(float(evidence), 1.0 / self.alpha)
+
+
+class BayesLogNormal(_Clipped):
+    """Posterior N(m, sigma^2 / k) of ln f from observations ln(ratio) ~ N(ln f, sigma^2);
+    before each update the evidence k is multiplied by 2^(-1/half_life) (forgetting)."""
+
+    name = "bayes"
+
+    def __init__(self, theta0: float, evidence0: float, sigma: float, half_life: float | None,
+                 theta_min: float, theta_max: float) -> None:
+        super().__init__(theta_min, theta_max)
+        self.sigma = sigma
+        self.keep = 1.0 if half_life is None else 2.0 ** (-1.0 / half_life)
+        self.evaluations = 0
+        self._m = math.log(self._clip(float(theta0)))
+        self._k = float(evidence0)
+        self.theta = math.exp(self._m)
+
+    def evidence(self) -> float:
+        return self._k
+
+    def posterior_std(self) -> float:
+        """Std of ln f (inf before any evidence)."""
+        return self.sigma / math.sqrt(self._k) if self._k > 0 else math.inf
+
+    def observe(self, ratio: float) -> bool:
+        if not _valid(ratio):
+            return False
+        self.evaluations += 1
+        k = self._k * self.keep
+        self._m = (k * self._m + math.log(ratio)) / (k + 1.0)
+        self._k = k + 1.0
+        self.theta = self._clip(math.exp(self._m))
+        return True
+
+    def restart(self, theta: float, evidence: float = 0.0) -> None:
+        self._m = math.log(self._clip(float(theta)))
+        self._k = float(evidence)
+        self.theta = math.exp(self._m)
+
+
+LearnerFactory = Callable[[LearningConfig, float, float, np.random.Generator, float], Learner]
+
+
+def _pgrl(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
+          evidence0: float) -> Learner:
+    return CostFactorLearner(theta0, epsilon, cfg.eta, cfg.evaluations_per_iteration,
+                             make_reward(cfg.reward.shape, cfg.reward.width), rng, cfg.theta_min,
+                             cfg.theta_max, score_all=cfg.score_all_proposals, evidence0=evidence0)
+
+
+def _running_mean(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
+                  evidence0: float) -> Learner:
+    return RunningMean(theta0, evidence0, cfg.theta_min, cfg.theta_max)
+
+
+def _ewma(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
+          evidence0: float) -> Learner:
+    return Ewma(theta0, evidence0, cfg.half_life, cfg.theta_min, cfg.theta_max)
+
+
+def _bayes(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
+           evidence0: float) -> Learner:
+    return BayesLogNormal(theta0, evidence0, cfg.bayes_sigma, cfg.half_life, cfg.theta_min,
+                          cfg.theta_max)
+
+
+LEARNERS: dict[str, LearnerFactory] = {
+    "pgrl": _pgrl,
+    "running_mean": _running_mean,
+    "ewma": _ewma,
+    "bayes": _bayes,
+}
+
+
+def make_learner(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
+                 evidence0: float = 0.0) -> Learner:
+    """The learner ``cfg.learner`` starting at ``theta0``; ``epsilon`` is PGRL's
+    perturbation; ``evidence0`` is how many observations theta0 counts as. KeyError
+    listing the valid names for an unknown learner."""
+    try:
+        factory = LEARNERS[cfg.learner]
+    except KeyError:
+        raise KeyError(f"unknown learner {cfg.learner!r}; valid: {', '.join(LEARNERS)}") from None
+    return factory(cfg, theta0, epsilon, rng, float(evidence0))
