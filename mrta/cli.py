@@ -112,7 +112,7 @@ def cmd_learn_curve(args: argparse.Namespace) -> int:
     factor = args.true_factor if args.true_factor is not None else cfg.experiment.learn_curve_factor
     if factor <= 0:
         raise MrtaError(f"--true-factor: expected a number > 0, got {factor}")
-    csv_path, png = learn_curve(cfg, factor, out)
+    csv_path, png = learn_curve(cfg, factor, out, args.learner)
     log.info("wrote %s and %s", csv_path, png)
     return 0
 
@@ -220,6 +220,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("learn-curve", help="Fig. 4a: theta against evaluations")
     common(sp)
     sp.add_argument("--true-factor", type=_finite_float, help="the poor robot's factor (default 2)")
+    sp.add_argument("--learner", action="append",
+                    help="learner to plot (repeatable; default: every learner)")
     sp.add_argument("--out", help="output folder (default results/<config name>/)")
     sp.set_defaults(func=cmd_learn_curve)
 

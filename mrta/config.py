@@ -229,7 +229,7 @@ def _coerce(value: Any, tp: Any, where: str) -> Any:
         if not isinstance(value, list):
             raise ConfigError(f"{where}: expected {_type_name(tp)}, got {_show(value)}")
         if dataclasses.is_dataclass(inner):
-            return [_build(inner, v, f"{where}[{i}]") for i, v in enumerate(value)]
+            return [_build(inner, v, f"{where}[{i}]") for i, v in enumerate(value)]  # type: ignore[arg-type]
         return [_coerce(v, inner, f"{where}[{i}]") for i, v in enumerate(value)]
     if tp is bool:
         if not isinstance(value, bool):

@@ -58,13 +58,26 @@ def plot_fig5(summary: dict[str, Any], path: Path, title: str = "") -> Path:
     return _save(fig, path)
 
 
-def plot_learning_curve(traces: Sequence[tuple[str, Sequence[int], Sequence[float], float]],
+def plot_learning_curve(traces: Sequence[tuple[str, Sequence[int], Sequence[float],
+                                              float | Sequence[float]]],
                         path: Path, title: str = "Learning the cost factor") -> Path:
-    """Fig. 4a: theta against evaluations. traces: (label, evaluations, thetas, true f)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4))
+    """Fig. 4a: theta against evaluations. traces: (label, evaluations, thetas, true f:
+    one number, or one per evaluation when it changes over the curve). Traces whose label
+    starts with the same word share a colour (one colour per learner); good robots dotted."""
+    fig, ax = plt.subplots(figsize=(7.2, 4.4))
+    colors: dict[str, str] = {}
+    drawn: set[tuple[tuple[int, ...], tuple[float, ...]]] = set()
     for label, ev, th, f in traces:
-        line, = ax.plot(ev, th, lw=1.2, label=label)
-        ax.axhline(f, color=line.get_color(), ls="--", lw=0.8, alpha=0.7)
+        key = label.split(":")[0]
+        color = colors.setdefault(key, f"C{len(colors) % 10}")
+        ls = ":" if "good" in label else "-"
+        ax.plot(ev, th, lw=1.2, color=color, ls=ls, label=label)
+        truth = [float(f)] * len(ev) if isinstance(f, (int, float)) else [float(x) for x in f]
+        sig = (tuple(ev), tuple(round(x, 9) for x in truth))
+        if sig not in drawn and ev:
+            drawn.add(sig)
+            ax.step(ev, truth, where="post", color="k", ls="--", lw=0.8, alpha=0.6)
+    ax.plot([], [], color="k", ls="--", lw=0.8, label="true factor")
     ax.set_xlabel("evaluations (completed tasks of that robot)")
     ax.set_ylabel("theta (cost factor)")
     ax.set_title(title)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import logging
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,7 @@ from mrta.experiment.protocol import Cell, LearnedFactors, cell_team, evaluation
 from mrta.experiment.store import atomic_write
 from mrta.motion import make_backend
 from mrta.observers import EpisodeObserver
-from mrta.scenario import Team
+from mrta.scenario import Team, team_schedules
 
 log = logging.getLogger(__name__)
 
@@ -122,11 +123,11 @@ def episode_json(cfg: Config, mu: float, n_poor: int, strategy: str, run: int = 
     return doc
 
 
-def learn_curve(cfg: Config, true_factor: float, out: Path) -> tuple[Path, Path]:
-    """Fig. 4a: a team whose robot 0 has factor ``true_factor`` (per-task noise from
-    config), the rest good; theta of robot 0 and of robot 1 against their evaluations."""
-    from mrta.plots import plot_learning_curve
-
+def learner_curve(cfg: Config, true_factor: float) -> LearnedFactors:
+    """The learning phase behind Fig. 4a with ``cfg.learning.learner``: robot 0 has mean
+    factor ``true_factor`` (per-task noise and ``team.degradation`` from config), the rest
+    are good; auctions double until robot 0 has ``experiment.learn_curve_evaluations``
+    evaluations."""
     n = cfg.team.n_robots
     factors = np.ones(n)
     factors[0] = true_factor
@@ -136,23 +137,51 @@ def learn_curve(cfg: Config, true_factor: float, out: Path) -> tuple[Path, Path]
     while True:
         lcfg = replace(cfg, **{"learning.learning_auctions": auctions})
         lf = learning_phase(lcfg, Cell(float(true_factor), 1), team=team)
-        poor = [(e, th) for r, e, th in lf.trace if r == 0]
-        if len(poor) >= want or auctions > 1000 * want:
-            break
+        if sum(1 for r, _, _ in lf.trace if r == 0) >= want or auctions > 1000 * want:
+            return lf
         auctions *= 2
+
+
+def learn_curve(cfg: Config, true_factor: float, out: Path,
+                learners: Sequence[str] | None = None) -> tuple[Path, Path]:
+    """Fig. 4a for each learner (default: every one in the registry): theta of robot 0
+    (true factor ``true_factor``) and of robot 1 (good) against their evaluations.
+
+    Writes ``learn_curve.csv`` (evaluation, theta, robot, true_factor, learner, time; the
+    true factor is the schedule's value when that evaluation was made, s on the phase
+    clock) and ``learn_curve.png`` with every learner on one plot."""
+    from mrta.learning.estimators import LEARNERS
+    from mrta.plots import plot_learning_curve
+
+    names = list(LEARNERS) if learners is None else list(learners)
+    unknown = [x for x in names if x not in LEARNERS]
+    if unknown:
+        raise MrtaError(f"--learner: {unknown[0]!r} is not one of {', '.join(LEARNERS)}")
+    n = cfg.team.n_robots
+    factors = np.ones(n)
+    factors[0] = true_factor
+    schedules = {s.robot: s for s in team_schedules(cfg, Team(factors, ()))}
+    want = cfg.experiment.learn_curve_evaluations
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise MrtaError(f"{out}: cannot create the output folder ({exc.strerror})") from None
-    rows = [(e, th) for e, th in poor[:want]]
-    good = [(e, th) for r, e, th in lf.trace if r == 1 and e <= want] if n > 1 else []
-    lines = ["evaluation,theta,robot,true_factor"]
-    lines += [f"{e},{th!r},0,{true_factor!r}" for e, th in rows]
-    lines += [f"{e},{th!r},1,1.0" for e, th in good]
+    lines = ["evaluation,theta,robot,true_factor,learner,time"]
+    traces = []
+    for name in names:
+        lf = learner_curve(replace(cfg, **{"learning.learner": name}), true_factor)
+        for robot in (0, 1)[:n]:
+            sel = [(e, th, t) for (r, e, th), t in zip(lf.trace, lf.trace_times)
+                   if r == robot and e <= want]
+            truth = [schedules[robot].factor(t) if robot in schedules else float(factors[robot])
+                     for _, _, t in sel]
+            lines += [f"{e},{th!r},{robot},{f!r},{name},{t!r}" for (e, th, t), f in zip(sel, truth)]
+            if sel:
+                label = f"{name}: robot {robot}" + (" (good)" if factors[robot] == 1.0 and
+                                                     robot not in schedules else "")
+                traces.append((label, [e for e, _, _ in sel], [th for _, th, _ in sel], truth))
     csv_path = out / "learn_curve.csv"
     atomic_write(csv_path, "\n".join(lines) + "\n")
-    traces = [(f"robot 0 (true factor {true_factor:g})", [e for e, _ in rows], [t for _, t in rows], true_factor)]
-    if good:
-        traces.append(("robot 1 (good)", [e for e, _ in good], [t for _, t in good], 1.0))
-    png = plot_learning_curve(traces, out / "learn_curve.png")
+    png = plot_learning_curve(traces, out / "learn_curve.png",
+                              title=f"Learning the cost factor (true factor {true_factor:g})")
     return csv_path, png

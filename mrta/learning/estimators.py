@@ -8,7 +8,8 @@ of them ignore a ratio that is not a positive finite number and keep theta insid
 
 - ``pgrl``: the paper's policy-gradient learner (:class:`~mrta.learning.pgrl.CostFactorLearner`);
 - ``running_mean``: the mean of every ratio (theta_0 until the first one);
-- ``ewma``: exponentially weighted mean, weight of a ratio halves every ``half_life`` ratios;
+- ``ewma``: exponentially weighted mean, weight of a ratio halves every ``half_life`` ratios
+  (a running mean until that memory is full);
 - ``bayes``: conjugate normal on ln(ratio) (known std ``bayes_sigma``), prior N(ln theta_0,
   bayes_sigma^2 / k0), with exponential forgetting of the evidence (half-life
   ``half_life`` ratios); theta = exp(posterior mean).
@@ -97,8 +98,10 @@ class RunningMean(_Clipped):
 
 
 class Ewma(_Clipped):
-    """theta += alpha (ratio - theta), alpha = 1 - 2^(-1/half_life); evidence saturates
-    at 1 / alpha."""
+    """theta += a (ratio - theta) with a = max(alpha, 1 / (k + 1)), alpha =
+    1 - 2^(-1/half_life), k the evidence so far (k <- (1 - alpha) k + 1, saturating at
+    1 / alpha): a running mean over the first observations (no pull toward theta_0 once
+    there is data), then a fixed half-life."""
 
     name = "ewma"
 
@@ -117,7 +120,8 @@ class Ewma(_Clipped):
         if not _valid(ratio):
             return False
         self.evaluations += 1
-        self.theta = self._clip(self.theta + self.alpha * (ratio - self.theta))
+        a = max(self.alpha, 1.0 / (self._evidence + 1.0))
+        self.theta = self._clip(self.theta + a * (ratio - self.theta))
         self._evidence = (1.0 - self.alpha) * self._evidence + 1.0
         return True
 
