@@ -35,7 +35,36 @@ def _load(args: argparse.Namespace) -> Config:
         if args.runs < 1:
             raise MrtaError(f"--runs: expected an integer >= 1, got {args.runs}")
         changes["experiment.runs"] = args.runs
-    return replace(cfg, **changes) if changes else cfg
+    cfg = replace(cfg, **changes) if changes else cfg
+    return _apply_sets(cfg, getattr(args, "set", None) or [], str(args.config))
+
+
+def _apply_sets(cfg: Config, items: Sequence[str], source: str) -> Config:
+    """``--set key.path=VALUE`` overrides (VALUE parsed as YAML), validated like the file."""
+    if not items:
+        return cfg
+    import yaml
+
+    from mrta.config import config_from_dict, config_to_dict
+
+    data = config_to_dict(cfg)
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            raise MrtaError(f"--set: expected KEY=VALUE (e.g. learning.learner=ewma), got {item!r}")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise MrtaError(f"--set {key}: the value is not valid YAML: {text!r}") from None
+        node = data
+        parts = key.strip().split(".")
+        for part in parts[:-1]:
+            nxt = node.get(part) if isinstance(node, dict) else None
+            if not isinstance(nxt, dict):
+                raise MrtaError(f"--set: {key}: {part!r} is not a section of the config")
+            node = nxt
+        node[parts[-1]] = value
+    return config_from_dict(data, f"{source} (with --set)")
 
 
 def _positive(name: str, value: int | None) -> int | None:
@@ -117,6 +146,33 @@ def cmd_learn_curve(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_study_learners(args: argparse.Namespace) -> int:
+    from mrta.experiment.learners import write_study
+
+    cfg = _load(args)
+    out = Path(args.out) if args.out else Path("results") / cfg.name
+    seeds = _positive("--seeds", args.seeds) or 100
+    write_study(cfg, out, seeds=seeds)
+    sys.stdout.write((out / "learner_stream.md").read_text(encoding="utf-8"))
+    log.info("wrote %s", out)
+    return 0
+
+
+def cmd_drift(args: argparse.Namespace) -> int:
+    from mrta.experiment.drift import run_drift
+    from mrta.plots import plot_drift
+
+    cfg = _load(args)
+    if not cfg.team.degradation:
+        raise MrtaError(f"{args.config}: team.degradation: expected at least one change for 'mrta drift'")
+    out = Path(args.out) if args.out else Path("results") / cfg.name
+    doc = run_drift(cfg, out)
+    plot_drift(out / "drift_trace.csv", doc, out / "drift.png")
+    sys.stdout.write((out / "drift.md").read_text(encoding="utf-8"))
+    log.info("wrote %s", out)
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from mrta.bench import run_bench
 
@@ -191,6 +247,8 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--seed", type=int, help="the one seed (overrides config)")
         if runs:
             sp.add_argument("--runs", type=int, help="evaluation runs per cell and strategy")
+        sp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="override a config key, e.g. learning.learner=ewma (repeatable)")
 
     sp = sub.add_parser("run", help="the full protocol for every (mu, n_poor) cell and strategy")
     common(sp, runs=True)
@@ -224,6 +282,19 @@ def build_parser() -> argparse.ArgumentParser:
                     help="learner to plot (repeatable; default: every learner)")
     sp.add_argument("--out", help="output folder (default results/<config name>/)")
     sp.set_defaults(func=cmd_learn_curve)
+
+    sp = sub.add_parser("study-learners", help="learners on pure observation streams (table) "
+                        "and the PGRL dead zone (figure)")
+    common(sp)
+    sp.add_argument("--seeds", type=int, help="streams per learner and factor (default 100)")
+    sp.add_argument("--out", help="output folder (default results/<config name>/)")
+    sp.set_defaults(func=cmd_study_learners)
+
+    sp = sub.add_parser("drift", help="track changing cost factors (team.degradation): every "
+                        "learner with and without change detection")
+    common(sp, runs=True)
+    sp.add_argument("--out", help="output folder (default results/<config name>/)")
+    sp.set_defaults(func=cmd_drift)
 
     sp = sub.add_parser("bench", help="timing figures")
     sp.add_argument("config", nargs="?", help="YAML config (default: built-in defaults)")

@@ -132,7 +132,7 @@ class LearningConfig:
     learning_auctions: int = _f(1000, lo=0, doc="auctions in the learning phase")
     scope: str = _f("centralized", choices=LEARNER_SCOPES)
     learner: str = _f("pgrl", choices=LEARNERS, doc="cost-factor learner (mrta.learning.estimators)")
-    score_all_proposals: bool = _f(False, doc="pgrl: score every proposal on each observation")
+    score_all_proposals: bool = _f(True, doc="pgrl: score every proposal on each observation")
     half_life: float = _f(20.0, lo=0.0, lo_open=True,
                           doc="observations; ewma weight and bayes evidence halve over it")
     bayes_sigma: float = _f(0.1, lo=0.0, lo_open=True, doc="bayes: std of ln(observed ratio)")

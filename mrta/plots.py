@@ -195,3 +195,86 @@ def plot_scaling(doc: dict[str, Any], path: Path) -> Path:
     fig.suptitle("Episode cost against problem size (one core)")
     fig.tight_layout()
     return _save(fig, path)
+
+
+def plot_dead_zone(rows: Sequence[dict[str, Any]], flat: Sequence[dict[str, Any]], path: Path) -> Path:
+    """Left: PGRL's dead zone (theta where the unperturbed proposal always wins) against
+    eps for each true factor: noise-free band, and its bounds in expectation under
+    per-task noise for each gaussian reward width (markers). Right: the triangular reward's
+    no-gradient region (all three proposals score 0) against the reward width.
+    rows: :func:`mrta.experiment.learners.dead_zone_table`; flat: (factor, width, below,
+    above) dicts."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax = axes[0]
+    factors = sorted({r["factor"] for r in rows})
+    widths = [k for k in rows[0] if k.startswith("width")]
+    for i, f in enumerate(factors):
+        sel = [r for r in rows if r["factor"] == f]
+        eps = [r["epsilon"] for r in sel]
+        lo = [r["noise_free"][0] for r in sel]
+        hi = [r["noise_free"][1] for r in sel]
+        color = f"C{i}"
+        ax.fill_between(eps, lo, hi, color=color, alpha=0.25, label=f"f = {f:g}: noise-free dead zone")
+        ax.axhline(f, color=color, ls="--", lw=0.8)
+        for j, w in enumerate(widths):
+            marker = "ov^s"[j % 4]
+            ax.plot(eps, [r[w][0] for r in sel], marker, color=color, ms=3.5, mfc="none",
+                    label=f"noise 0.1, reward {w}" if i == 0 else None)
+            ax.plot(eps, [r[w][1] for r in sel], marker, color=color, ms=3.5, mfc="none")
+    ax.set_xlabel("eps (perturbation)")
+    ax.set_ylabel("theta")
+    ax.set_title("PGRL dead zone: the unperturbed theta always wins")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    ax = axes[1]
+    for i, f in enumerate(sorted({r["factor"] for r in flat})):
+        sel = [r for r in flat if r["factor"] == f]
+        w = [r["width"] for r in sel]
+        ax.plot(w, [r["below"] for r in sel], "-", color=f"C{i}",
+                label=f"f = {f:g}: stuck when theta <= this")
+        ax.axhline(f, color=f"C{i}", ls="--", lw=0.8)
+    ax.axhline(1.0, color="k", ls=":", lw=0.8, label="theta_0 = 1")
+    ax.set_xlabel("triangular reward width")
+    ax.set_ylabel("theta")
+    ax.set_title("Triangular reward (eps 0.5): no gradient far below f")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_drift(trace_csv: Path, doc: dict[str, Any], path: Path) -> Path:
+    """Tracking figure of ``mrta drift``: one row per robot with changes, one column per
+    detector; theta of every learner against time (s), the true factor dashed."""
+    import csv
+
+    with trace_csv.open(encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    robots = sorted({int(c[0]) for c in doc["changes"]})
+    dets = list(dict.fromkeys(r["detector"] for r in rows))
+    learners = list(dict.fromkeys(r["learner"] for r in rows))
+    fig, axes = plt.subplots(len(robots), len(dets), figsize=(6.0 * len(dets), 2.9 * len(robots)),
+                             squeeze=False, sharex=True)
+    for i, robot in enumerate(robots):
+        for j, det in enumerate(dets):
+            ax = axes[i][j]
+            truth_drawn = False
+            for n, name in enumerate(learners):
+                sel = [r for r in rows if r["learner"] == name and r["detector"] == det
+                       and int(r["robot"]) == robot]
+                t = [float(r["time"]) for r in sel]
+                ax.step(t, [float(r["theta"]) for r in sel], where="post", lw=1.0, color=f"C{n}",
+                        label=name)
+                if not truth_drawn and sel:
+                    ax.plot(t, [float(r["true_factor"]) for r in sel], "k--", lw=1.0, label="true factor")
+                    truth_drawn = True
+            ax.set_title(f"robot {robot}, change detection: {det}", fontsize=10)
+            ax.grid(alpha=0.3)
+            ax.set_ylabel("theta")
+            if i == 0 and j == 0:
+                ax.legend(fontsize=7, ncol=3)
+    for ax in axes[-1]:
+        ax.set_xlabel("episode time, s (run 0)")
+    fig.suptitle("Tracking a changing cost factor")
+    fig.tight_layout()
+    return _save(fig, path)

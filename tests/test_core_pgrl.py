@@ -98,10 +98,10 @@ def test_fig4a_learning_curve(tmp_path) -> None:
     """Paper Fig. 4a: true factor 2, per-task noise 0.1: theta within 0.15 of 2 after at
     most 200 evaluations and stays there; a good robot stays within 1 +/- 0.1."""
     cfg = replace(Config(), **{"experiment.learn_curve_evaluations": 400})
-    csv_path, png = learn_curve(cfg, 2.0, tmp_path)
+    csv_path, png = learn_curve(cfg, 2.0, tmp_path, ["pgrl"])
     rows = [line.split(",") for line in csv_path.read_text().splitlines()[1:]]
-    poor = [(int(e), float(t)) for e, t, r, _ in rows if r == "0"]
-    good = [float(t) for e, t, r, _ in rows if r == "1"]
+    poor = [(int(e), float(t)) for e, t, r, *_ in rows if r == "0"]
+    good = [float(t) for e, t, r, *_ in rows if r == "1"]
     assert len(poor) == 400 and png.exists()
     assert all(abs(t - 2.0) <= 0.15 for e, t in poor if e >= 200)
     assert good and all(abs(t - 1.0) <= 0.1 for t in good)

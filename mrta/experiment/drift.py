@@ -1,0 +1,157 @@
+"""Tracking a changing cost factor (``mrta drift``): every learner, with and without the
+CUSUM change detector, on long kinematic episodes whose factors follow
+``team.degradation``.
+
+Each run k plays one episode of the world ("drift", k) (common random numbers across
+learners and detectors) with ``policy_learner`` learning online from theta_0 (full
+``learning.epsilon``, no learned prior: the team starts as it was drawn), and once with
+``naive``. Recorded: theta (team view) of every robot after each of its evaluations, with
+the scheduled true factor at that time; the team score of the run.
+
+Tracking error of a change (robot, start): over the window from its start to the next
+change of that robot (or the end of the run), the mean |theta - f(t)| / f(t) over that
+robot's evaluations, and the time (s after the start) from which theta stays within 10 %
+of f(t) to the window's end (inf when it never does).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mrta.config import Config, replace
+from mrta.episode import run_episode
+from mrta.experiment.protocol import Cell, ThetaTrace, cell_team
+from mrta.experiment.stats import mean_std, paired_difference
+from mrta.experiment.store import atomic_write
+from mrta.learning.bank import LearnerBank
+from mrta.learning.estimators import LEARNERS
+from mrta.motion import make_backend
+from mrta.rng import generator
+from mrta.scenario import make_scenario
+
+DETECTION = ("none", "cusum")
+
+
+def _variants(cfg: Config) -> list[tuple[str, str, Config]]:
+    out = []
+    for name in LEARNERS:
+        for det in DETECTION:
+            out.append((name, det, replace(cfg, **{"learning.learner": name,
+                                                  "learning.change_detection.method": det})))
+    return out
+
+
+def tracking_errors(times: list[float], thetas: list[float], truth: list[float],
+                    windows: list[tuple[float, float]]) -> list[dict[str, float]]:
+    """Mean relative error and time to stay within 10 % for each window (start, end) s."""
+    out = []
+    for a, b in windows:
+        sel = [(t, th, f) for t, th, f in zip(times, thetas, truth) if a <= t < b]
+        if not sel:
+            out.append({"mean_error": math.nan, "settle_s": math.inf, "evaluations": 0})
+            continue
+        err = [abs(th - f) / f for _, th, f in sel]
+        k = len(sel)
+        while k > 0 and err[k - 1] <= 0.10:
+            k -= 1
+        settle = 0.0 if k == 0 else (sel[k][0] - a if k < len(sel) else math.inf)
+        out.append({"mean_error": float(np.mean(err)), "settle_s": settle, "evaluations": len(sel)})
+    return out
+
+
+def change_windows(cfg: Config, end: float) -> list[tuple[int, str, float, float]]:
+    """(robot, kind, start, window end) of every ``team.degradation`` entry."""
+    out = []
+    for d in cfg.team.degradation:
+        later = [e.start for e in cfg.team.degradation if e.robot == d.robot and e.start > d.start]
+        out.append((d.robot, d.kind, d.start, min(later, default=end)))
+    return out
+
+
+def run_drift(cfg: Config, out: Path) -> dict[str, Any]:
+    """Run every variant over ``experiment.runs`` worlds of the first cell; write
+    drift_trace.csv (run 0), drift.json and drift.md; return the JSON document."""
+    cell = Cell(float(cfg.experiment.mus[0]), int(cfg.experiment.n_poor[0]))
+    team = cell_team(cfg, cell)
+    backend = make_backend(cfg.backend, cfg)
+    runs = cfg.experiment.runs
+    scores: dict[str, dict[int, float]] = {"naive": {}}
+    trace_lines = ["learner,detector,run,robot,time,theta,true_factor"]
+    errors: dict[str, list[list[dict[str, float]]]] = {}
+    alarms: dict[str, int] = {}
+    try:
+        for k in range(runs):
+            scenario = make_scenario(cfg, team, generator(cfg.seed, "drift", k))
+            end = len(scenario.tasks) and scenario.tasks[-1].announce_time
+            windows = change_windows(cfg, end * 10)
+            scores["naive"][k] = run_episode(cfg, scenario, team, "naive", backend).score
+            for name, det, vcfg in _variants(cfg):
+                label = f"{name}+{det}"
+                bank = LearnerBank(vcfg.learning, team.n_robots,
+                                   generator(cfg.seed, "drift", k, "learner"))
+                trace = ThetaTrace(team.n_robots)
+                res = run_episode(vcfg, scenario, team, "policy_learner", backend, bank, [trace])
+                scores.setdefault(label, {})[k] = res.score
+                alarms[label] = alarms.get(label, 0) + len(bank.alarms)
+                per_change = []
+                for robot in sorted({w[0] for w in windows}):
+                    sel = [(t, th) for (r, _, th), t in zip(trace.rows, trace.times) if r == robot]
+                    ts = [t for t, _ in sel]
+                    truth = [scenario.true_factor(robot, float(team.true_factors[robot]), t) for t in ts]
+                    if k == 0:
+                        trace_lines += [f"{name},{det},{k},{robot},{t!r},{th!r},{f!r}"
+                                        for (t, th), f in zip(sel, truth)]
+                    for w in windows:
+                        if w[0] == robot:
+                            per_change.append((windows.index(w), tracking_errors(
+                                ts, [th for _, th in sel], truth, [(w[2], w[3])])[0]))
+                errors.setdefault(label, []).append([e for _, e in sorted(per_change, key=lambda x: x[0])])
+    finally:
+        backend.close()
+    changes = change_windows(cfg, math.inf)
+    table = []
+    for label, per_run in errors.items():
+        for j, (robot, kind, a, _) in enumerate(changes):
+            errs = [r[j]["mean_error"] for r in per_run]
+            settle = [r[j]["settle_s"] for r in per_run]
+            table.append({"variant": label, "robot": robot, "change": kind, "start": a,
+                          "mean_error_median": float(np.nanmedian(errs)),
+                          "settle_s_median": float(np.median(settle)),
+                          "settled_runs": int(sum(math.isfinite(s) for s in settle))})
+    score_rows = []
+    for label, sc in scores.items():
+        m, s = mean_std([sc[k] for k in sorted(sc)])
+        row = {"variant": label, "score_mean": m, "score_std": s, "alarms": alarms.get(label, 0)}
+        if label != "naive":
+            row["vs_naive"] = paired_difference(sc, scores["naive"])
+        score_rows.append(row)
+    doc = {"runs": runs, "changes": [list(c[:3]) for c in changes], "tracking": table,
+           "scores": score_rows}
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write(out / "drift_trace.csv", "\n".join(trace_lines) + "\n")
+    atomic_write(out / "drift.json", json.dumps(doc, indent=1) + "\n")
+    atomic_write(out / "drift.md", drift_markdown(doc))
+    return doc
+
+
+def drift_markdown(doc: dict[str, Any]) -> str:
+    """The tracking and score tables of drift.json as Markdown."""
+    lines = ["| variant | robot | change at (s) | median tracking error | median time to stay "
+             "within 10 % (s) | runs settled |", "|---|---|---|---|---|---|"]
+    for r in doc["tracking"]:
+        st = f"{r['settle_s_median']:.0f}" if math.isfinite(r["settle_s_median"]) else "never"
+        lines.append(f"| {r['variant']} | {r['robot']} | {r['change']} {r['start']:g} | "
+                     f"{100 * r['mean_error_median']:.1f} % | {st} | {r['settled_runs']}/{doc['runs']} |")
+    lines += ["", "| variant | score x 10^3 | vs naive [95 % CI] x 10^3 | alarms |", "|---|---|---|---|"]
+    for r in doc["scores"]:
+        vs = r.get("vs_naive")
+        ci = (f"{1e3 * vs['mean']:+.3f} [{1e3 * vs['ci95'][0]:.3f}, {1e3 * vs['ci95'][1]:.3f}]"
+              if vs else "")
+        lines.append(f"| {r['variant']} | {1e3 * r['score_mean']:.3f} ± {1e3 * r['score_std']:.3f} | "
+                     f"{ci} | {r['alarms']} |")
+    return "\n".join(lines) + "\n"
