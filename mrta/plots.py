@@ -229,8 +229,7 @@ def plot_dead_zone(rows: Sequence[dict[str, Any]], flat: Sequence[dict[str, Any]
     ax = axes[1]
     for i, f in enumerate(sorted({r["factor"] for r in flat})):
         sel = [r for r in flat if r["factor"] == f]
-        w = [r["width"] for r in sel]
-        ax.plot(w, [r["below"] for r in sel], "-", color=f"C{i}",
+        ax.plot([r["width"] for r in sel], [max(0.0, r["below"]) for r in sel], "-", color=f"C{i}",
                 label=f"f = {f:g}: stuck when theta <= this")
         ax.axhline(f, color=f"C{i}", ls="--", lw=0.8)
     ax.axhline(1.0, color="k", ls=":", lw=0.8, label="theta_0 = 1")
