@@ -11,11 +11,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
 from mrta.motion.degradation import RobotSchedule
+
+if TYPE_CHECKING:
+    from mrta.config import RobotProfile
 
 
 class Task(NamedTuple):
@@ -65,7 +68,11 @@ class WorldSpec:
         ``factor_table[i, j]`` times its nominal time (1.0 for good robots).
     arena_size: side of the square arena [0, size]^2 in m.
     schedules: per-robot factor changes over time (:mod:`mrta.motion.degradation`),
-        evaluated at ``clock_offset`` + episode time (s) when a leg starts.
+        evaluated at ``clock_offset`` + episode time (s) when a leg starts (kinematic).
+    profiles: per robot, its physical profile or None (nominal body); empty for the
+        paper's factor robots. With profiles the physics backend builds each body from
+        its profile and ignores factor_table (the physics makes a robot slow); the
+        kinematic backend uses factor_table (the calibrated scalars) and ignores profiles.
     """
 
     initial_poses: np.ndarray
@@ -74,7 +81,7 @@ class WorldSpec:
     motion: MotionParams
     faults: tuple[Fault, ...] = ()
     time_cap: float = float("inf")
-    #: degradation schedules (kinematic backend); evaluated at clock_offset + t
+    profiles: tuple[RobotProfile | None, ...] = ()
     schedules: tuple[RobotSchedule, ...] = ()
     clock_offset: float = 0.0
 
