@@ -16,6 +16,7 @@ import numpy as np
 
 from mrta.estimator import remaining_leg_time, wrap_angle
 from mrta.motion.base import Completion, Event, Failure, Task, WorldSpec, check_index
+from mrta.motion.degradation import RobotSchedule
 
 
 @dataclass
@@ -80,6 +81,7 @@ class KinematicBackend:
         self._robots: list[_Robot] = []
         self._world: WorldSpec | None = None
         self._faults: list = []
+        self._schedules: dict[int, RobotSchedule] = {}
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -87,6 +89,7 @@ class KinematicBackend:
         self.time = 0.0
         self._robots = [_Robot(float(p[0]), float(p[1]), float(p[2])) for p in world.initial_poses]
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
+        self._schedules = {s.robot: s for s in world.schedules}
 
     def close(self) -> None:
         self._robots = []
@@ -107,6 +110,9 @@ class KinematicBackend:
         task = r.queue[0]
         m = self._world.motion
         f = float(self._world.factor_table[robot, task.task_id])
+        schedule = self._schedules.get(robot)
+        if schedule is not None:
+            f *= schedule.multiplier(self._world.clock_offset + t0)
         if self._world.world is not None:
             path = self._world.world.path(r.x, r.y, task.x, task.y)
             if len(path) > 1:
