@@ -150,16 +150,15 @@ def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
     )
     noise = rng.normal(0.0, cfg.team.task_factor_sigma, size=(n, len(tasks)))
     table = np.ones((n, len(tasks)))
+    world = make_world(cfg)
+    if world is not None or cfg.physics.robot_collisions:  # after every draw above
+        poses, tasks = _respect_world(cfg, world, poses, tasks, rng)
     if team.physical:  # every robot runs its calibrated scalar (the physics ignores it)
         table *= team.true_factors[:, None]
         return Scenario(poses, tasks, table, faults, team.profiles, team_schedules(cfg, team))
     for i in team.poor:
         table[i] = np.maximum(team.true_factors[i] + noise[i], cfg.team.min_factor)
     return Scenario(poses, tasks, table, faults, schedules=team_schedules(cfg, team))
-    world = make_world(cfg)
-    if world is not None or cfg.physics.robot_collisions:
-        poses, tasks = _respect_world(cfg, world, poses, tasks, rng)
-    return Scenario(poses, tasks, table, faults)
 
 
 def _respect_world(cfg: Config, world: World | None, poses: np.ndarray,
