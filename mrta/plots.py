@@ -179,7 +179,9 @@ def plot_calibration(doc: dict[str, Any], path: Path) -> Path:
             e = c["robots"][col]
             prof = e["profile"]
             kind = prof["profile"]
-            value = next((f"{k.split('_')[-1]} {v:.3g}" for k, v in prof.items() if k != "profile"), "")
+            unit = {"payload_kg": "kg", "max_torque_nm": "N m", "wheel_radius_m": "m",
+                    "friction": "(mu)", "capacity_as": "A s"}
+            value = next((f"{v:.3g} {unit.get(k, k)}" for k, v in prof.items() if k != "profile"), "")
             color = "#777777" if kind == "nominal" else "#c0392b"
             ax.scatter([leg["length_m"] for leg in e["legs"]], [leg["ratio"] for leg in e["legs"]],
                        s=6, color=color, alpha=0.5)

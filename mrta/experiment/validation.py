@@ -34,7 +34,7 @@ from mrta.experiment.protocol import (
     learning_phase,
     result_row,
 )
-from mrta.experiment.runner import _prepare_out, default_workers, prime_teams
+from mrta.experiment.runner import _prepare_out, default_workers, measured_ratios, prime_teams
 from mrta.experiment.stats import mean_std, paired_difference
 from mrta.experiment.store import RunStore, atomic_write, rows_to_csv, run_key
 from mrta.motion import make_backend
@@ -179,6 +179,7 @@ def summarize_validation(cfg: Config, rows: list[dict[str, Any]],
                 sums[i] += r["ratio_sum"][i]
                 sqs[i] += r["ratio_sq"][i]
                 cnt[i] += r["ratio_n"][i]
+        naive = measured_ratios([r for r in sel if r["strategy"] == "naive"], cell, n)
         robots = []
         for i, f in enumerate(learned[("kinematic", cell)].true_factors):
             mean = sums[i] / cnt[i] if cnt[i] else math.nan
@@ -187,7 +188,8 @@ def summarize_validation(cfg: Config, rows: list[dict[str, Any]],
                            "theta_kinematic": learned[("kinematic", cell)].team_view[i],
                            "theta_physics": learned[("physics", cell)].team_view[i],
                            "ratio_physics": mean, "ratio_physics_std": math.sqrt(max(var, 0.0)),
-                           "completions": cnt[i]})
+                           "completions": cnt[i], "ratio_naive": naive[i]["measured_ratio"],
+                           "ratio_naive_std": naive[i]["measured_ratio_std"]})
         scores: dict[str, dict[str, Any]] = {}
         by_variant: dict[str, dict[int, float]] = {}
         for v in variants(cfg):
@@ -197,10 +199,25 @@ def summarize_validation(cfg: Config, rows: list[dict[str, Any]],
         paired = [{"a": v, "b": "naive", **paired_difference(by_variant[v], by_variant["naive"])}
                   for v in variants(cfg) if v != "naive" and "naive" in by_variant]
         out_cells.append({"mu": cell.mu, "n_poor": cell.n_poor, "runs": cfg.experiment.runs,
-                          "robots": robots, "scores": scores, "paired": paired})
+                          "robots": robots, "scores": scores, "paired": paired,
+                          "oracle_share": oracle_share(scores)})
     return {"name": cfg.name, "learn_backends": list(LEARN_BACKENDS), "eval_backend": EVAL_BACKEND,
             "seed": cfg.seed, "learning_auctions": cfg.learning.learning_auctions,
             "tasks_per_robot": cfg.tasks.per_robot, "cells": out_cells}
+
+
+def oracle_share(scores: dict[str, dict[str, Any]]) -> dict[str, float]:
+    """Per learner variant: (learner - naive) / (known_state - naive) of the mean scores,
+    the share of the oracle's gain over naive that the learner recovers (nan without both)."""
+    out: dict[str, float] = {}
+    if "naive" not in scores or "known_state" not in scores:
+        return out
+    naive, known = scores["naive"]["score_mean"], scores["known_state"]["score_mean"]
+    gap = known - naive
+    for v, sc in scores.items():
+        if "@" in v:
+            out[v] = (sc["score_mean"] - naive) / gap if gap != 0 else math.nan
+    return out
 
 
 def _write_outputs(cfg: Config, out: Path, rows: list[dict[str, Any]],

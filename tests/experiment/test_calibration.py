@@ -90,3 +90,12 @@ def test_profile_keys_are_validated(change: dict, message: str) -> None:
     with pytest.raises(ConfigError) as err:
         config_from_dict(doc, "f.yaml")
     assert str(err.value).startswith("f.yaml: " + message), str(err.value)
+
+
+def test_oracle_share() -> None:
+    from mrta.experiment.validation import oracle_share
+
+    sc = {"naive": {"score_mean": 10.0}, "known_state": {"score_mean": 14.0},
+          "policy_learner@kinematic": {"score_mean": 13.0}, "policy_learner@physics": {"score_mean": 9.0}}
+    assert oracle_share(sc) == {"policy_learner@kinematic": 0.75, "policy_learner@physics": -0.25}
+    assert oracle_share({"naive": {"score_mean": 1.0}}) == {}
