@@ -22,6 +22,7 @@ observes (its reward is a function of observed ratio / theta). It is the robot's
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import math
@@ -201,7 +202,7 @@ def calibrated_team(cfg: Config, team: Team) -> tuple[Team, list[dict[str, Any]]
     factors = np.array([e["ratio_mean"] for e in entries], dtype=float)
     if not np.all(np.isfinite(factors)):  # a robot that failed on its first leg
         factors = np.where(np.isfinite(factors), factors, 1.0)
-    return Team(factors, team.poor, team.profiles), entries
+    return dataclasses.replace(team, true_factors=factors), entries
 
 
 def write_calibration(out: Path, doc: dict[str, Any]) -> Path:
