@@ -7,12 +7,10 @@ from __future__ import annotations
 
 import logging
 import statistics
-import tempfile
 import time
-from pathlib import Path
 from typing import Any
 
-from mrta.config import Config, load_config, replace
+from mrta.config import Config, replace
 from mrta.experiment.protocol import Cell, cell_team, evaluation_run, learning_phase
 from mrta.motion import make_backend
 
@@ -42,20 +40,8 @@ def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
             "real_time_factor": statistics.median(s / t for s, t in zip(sim, times))}
 
 
-def time_experiment(path: Path) -> dict[str, Any]:
-    """Wall time of a whole ``mrta run`` of ``path`` (all cores, fresh output folder)."""
-    from mrta.experiment.runner import run_experiment
-
-    cfg = load_config(path)
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        run_experiment(cfg, Path(tmp) / "out", progress=False)
-        wall = time.perf_counter() - t0
-    return {"experiment": str(path), "experiment_wall_s": wall}
-
-
 def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, record: bool = False,
-              scale: bool = False, experiment: Path | None = None) -> dict[str, Any]:
+              scale: bool = False) -> dict[str, Any]:
     """Collect the requested timing figures into one JSON-ready dict."""
     cfg = replace(cfg, backend=backend)
     if backend == "physics":
@@ -79,6 +65,4 @@ def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, recor
         from mrta.experiment.scaling import scaling_bench
 
         doc["scaling"] = scaling_bench(cfg)
-    if experiment is not None:
-        doc.update(time_experiment(experiment))
     return doc

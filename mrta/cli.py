@@ -121,9 +121,28 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from mrta.bench import run_bench
 
     cfg = load_config(args.config) if args.config else Config()
-    doc = run_bench(cfg, backend=args.backend or cfg.backend, episodes=args.episodes,
-                    record=args.record, scale=args.scale,
-                    experiment=Path(args.experiment) if args.experiment else None)
+    if args.dt_study:
+        from mrta.motion.physics.dtstudy import dt_study, dt_table
+
+        doc = {"dt_study": dt_study(cfg.physics)}
+        if not args.json:
+            sys.stdout.write(dt_table(doc["dt_study"]) + "\n")
+            sys.stdout.write(f"recommended dt: {doc['dt_study']['recommended_dt']}\n")
+            return 0
+        sys.stdout.write(json.dumps(doc, indent=1) + "\n")
+        return 0
+    if args.runs is not None and args.runs < 1:
+        raise MrtaError(f"--runs: expected an integer >= 1, got {args.runs}")
+    if args.runs is not None and not args.experiment:
+        raise MrtaError("--runs: only with --experiment CONFIG")
+    if args.experiment:
+        from mrta.experiment.projection import project_experiment
+
+        exp_path = Path(args.experiment)
+        doc = project_experiment(load_config(exp_path), runs=args.runs, source=str(exp_path))
+    else:
+        doc = run_bench(cfg, backend=args.backend or cfg.backend, episodes=args.episodes,
+                        record=args.record, scale=args.scale)
     if args.json:
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
     else:
@@ -229,7 +248,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--episodes", type=int, default=30, help="episodes to time")
     sp.add_argument("--record", action="store_true", help="also measure recording overhead")
     sp.add_argument("--scale", action="store_true", help="episode time against team/task size")
-    sp.add_argument("--experiment", help="also time a whole 'mrta run' of this config")
+    sp.add_argument("--experiment", metavar="CONFIG",
+                    help="project the wall time of a whole 'mrta run' of CONFIG from a sample")
+    sp.add_argument("--runs", type=int, help="with --experiment: runs per cell to project for")
+    sp.add_argument("--dt-study", action="store_true",
+                    help="physics completion times against dt and solver iterations")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.set_defaults(func=cmd_bench)
 

@@ -34,6 +34,8 @@ log = logging.getLogger(__name__)
 IDLE, WAIT, DRIVE, DEAD = 0, 1, 2, 3
 FAULT_KINDS = ("disable", "tip", "push_out")
 PROGRESS_EPS = 0.05  # s of nominal time that count as progress for the stall detector
+REST_SPEED = 2e-3  # m/s: a base slower than this (and REST_TURN) is at rest
+REST_TURN = 1e-2  # rad/s
 COMMAND_EPS = 0.02  # rad/s (1 mm/s at the rim): smaller wheel-speed changes are not re-sent
 _EPS_T = 1e-9
 
@@ -85,11 +87,15 @@ class PhysicsBackend:
         self._base = 0.0  # physics time = _base + _n * dt
         self._n = 0
         self._busy = 0  # alive robots with a non-empty task list
+        self._driving = 0  # robots in DRIVE mode
+        self.skipped = 0.0
         self._cos_tip = math.cos(physics.tip_angle)
         self.model: diffbot.RobotModel | None = None
         self.gains = ControllerGains()
         self._joints: list[int] = []
         self._forces: list[float] = []
+        self._loaded: tuple[int, float] | None = None  # (n_robots, arena m) of the loaded world
+        self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -98,21 +104,13 @@ class PhysicsBackend:
                 raise ValueError(f"unknown fault kind {f.kind!r} (valid: {', '.join(FAULT_KINDS)})")
             if not 0 <= f.robot < world.n_robots:
                 raise ValueError(f"fault on robot {f.robot}, but the world has {world.n_robots}")
-        cfg, cid = self.cfg, self._cid
-        client.build_static_world(cid, cfg.dt, cfg.solver_iterations, world.arena_size,
-                                  self.walls, cfg.gui)
+        key = (world.n_robots, world.arena_size)
+        if self._bots and self._loaded == key:
+            self._reuse_world(world)
+        else:
+            self._build_world(world)
+            self._loaded = key
         self._world = world
-        self._bots = []
-        self.model = None
-        for x, y, yaw in np.asarray(world.initial_poses, dtype=float):
-            body = diffbot.load_robot(cid, self.urdf)
-            if self.model is None:
-                self.model = diffbot.inspect_robot(cid, body)
-            diffbot.set_collision_groups(cid, body, self.model, cfg.robot_collisions)
-            diffbot.place_robot(cid, body, self.model, float(x), float(y), float(yaw))
-            bot = _Bot(body)
-            self._bots.append(bot)
-            self._send(bot, 0.0, 0.0)
         m = world.motion
         self.gains = ControllerGains(speed=m.speed, turn_rate=m.turn_rate)
         assert self.model is not None or not self._bots
@@ -125,11 +123,48 @@ class PhysicsBackend:
             self._forces = [self.model.max_torque] * 2
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self.time = self._base = 0.0
-        self._n = self.steps = self._busy = 0
+        self._n = self.steps = self._busy = self._driving = 0
+        self.skipped = 0.0  # s of physics time skipped while nothing moved
+
+    def _build_world(self, world: WorldSpec) -> None:
+        """Reset the PyBullet simulation and load the ground, walls and robots."""
+        cfg, cid = self.cfg, self._cid
+        client.build_static_world(cid, cfg.dt, cfg.solver_iterations, world.arena_size,
+                                  self.walls, cfg.gui)
+        self._bots = []
+        self.model = None
+        for x, y, yaw in np.asarray(world.initial_poses, dtype=float):
+            body = diffbot.load_robot(cid, self.urdf)
+            if self.model is None:
+                self.model = diffbot.inspect_robot(cid, body)
+                self._joints = list(self.model.wheel_joints)
+                self._forces = [self.model.max_torque] * 2
+            diffbot.set_collision_groups(cid, body, self.model, cfg.robot_collisions)
+            diffbot.place_robot(cid, body, self.model, float(x), float(y), float(yaw))
+            bot = _Bot(body)
+            self._bots.append(bot)
+            self._send(bot, 0.0, 0.0)
+        self.worlds_built += 1
+
+    def _reuse_world(self, world: WorldSpec) -> None:
+        """Same team size and arena as the loaded world: put the loaded robots back at the
+        new initial poses (standing still, wheels at rest, awake) instead of reloading."""
+        assert self.model is not None
+        cid = self._cid
+        diffbot.restart_sleep_timers(cid, [bot.body for bot in self._bots])
+        bots = []
+        for bot, (x, y, yaw) in zip(self._bots, np.asarray(world.initial_poses, dtype=float)):
+            diffbot.place_robot(cid, bot.body, self.model, float(x), float(y), float(yaw))
+            diffbot.reset_joints(cid, bot.body, self.model)
+            fresh = _Bot(bot.body)
+            bots.append(fresh)
+            self._send(fresh, 0.0, 0.0)
+        self._bots = bots
 
     def close(self) -> None:
         client.disconnect(self._cid)
         self._bots = []
+        self._loaded = None
 
     # -- commands ---------------------------------------------------------------------
     def assign(self, robot: int, task: Task, index: int) -> None:
@@ -174,14 +209,43 @@ class PhysicsBackend:
                 continue
             if self._base + (self._n + 1) * dt > target + _EPS_T:
                 break
-            if self._n % every == 0 and self._control(events):
-                return self._stop(events)
+            if self._n % every == 0:
+                if self._control(events):
+                    return self._stop(events)
+                if not self._driving and self._busy and self._skip_dwells(target):
+                    continue
             step(physicsClientId=cid)
             self._n += 1
             self.steps += 1
         self._finish_dwells(target, events)
         self.time = max(self.time, t)  # beyond world.time_cap the physics stays frozen
         return _sorted(events)
+
+    def _skip_dwells(self, target: float) -> bool:
+        """Nothing moves (every busy robot dwells, every robot at rest): move the clock
+        to the next dwell end, fault or ``target`` without stepping. True if it jumped."""
+        now = self._base + self._n * self.cfg.dt
+        t_next = min(target, self._faults[0].time if self._faults else math.inf)
+        for bot in self._bots:
+            if bot.mode == WAIT and bot.queue and bot.wait_until < t_next:
+                t_next = bot.wait_until
+        if t_next - now < self.cfg.dt or not self._at_rest():
+            return False
+        self._base, self._n = t_next, 0
+        self.skipped += t_next - now
+        return True
+
+    def _at_rest(self) -> bool:
+        """Every alive robot's base slower than REST_SPEED m/s and REST_TURN rad/s."""
+        cid, vel = self._cid, p.getBaseVelocity
+        for bot in self._bots:
+            if bot.mode == DEAD:
+                continue
+            (vx, vy, vz), (wx, wy, wz) = vel(bot.body, physicsClientId=cid)
+            if vx * vx + vy * vy + vz * vz > REST_SPEED ** 2 or \
+                    wx * wx + wy * wy + wz * wz > REST_TURN ** 2:
+                return False
+        return True
 
     def _jump(self, t: float) -> None:
         """Move the clock to ``t`` s without stepping (every robot is at rest)."""
@@ -254,8 +318,10 @@ class PhysicsBackend:
                 x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
             if dist <= tol:
                 bot.mode, bot.pending, bot.t_arrival = WAIT, True, t
+                self._driving -= 1
                 bot.wait_until = t + bot.queue[0].dwell * bot.factor
                 self._send(bot, 0.0, 0.0)
+                diffbot.allow_sleep(cid, bot.body, True)  # may sleep once at rest
                 continue
             prog = dist * inv_speed + abs(err) * inv_turn  # controller.nominal_progress
             if prog < bot.best - PROGRESS_EPS:
@@ -273,9 +339,11 @@ class PhysicsBackend:
         assert self._world is not None
         task = bot.queue[0]
         bot.mode, bot.turning, bot.pending = DRIVE, True, False
+        self._driving += 1
         bot.factor = float(self._world.factor_table[i, task.task_id])
         bot.tx, bot.ty = task.x, task.y
         bot.best, bot.best_t = math.inf, t
+        diffbot.allow_sleep(self._cid, bot.body, False)  # awake while it drives
 
     def _send(self, bot: _Bot, left: float, right: float) -> None:
         if bot.disabled:
@@ -292,8 +360,11 @@ class PhysicsBackend:
         if bot.queue:
             self._busy -= 1
         bot.queue.clear()
+        if bot.mode == DRIVE:
+            self._driving -= 1
         bot.mode = DEAD
         self._send(bot, 0.0, 0.0)
+        diffbot.allow_sleep(self._cid, bot.body, True)
         log.info("robot %d failed at %.3f s (%s), %d tasks lost", i, t, reason, len(lost))
         events.append(Failure(t, i, reason, lost))
         return True
@@ -305,6 +376,7 @@ class PhysicsBackend:
             return
         assert self._world is not None and self.model is not None
         cid = self._cid
+        diffbot.allow_sleep(cid, bot.body, False)  # the fault acts on an awake body
         x, y, yaw = self._pose(fault.robot)
         if fault.kind == "disable":
             self._send(bot, 0.0, 0.0)

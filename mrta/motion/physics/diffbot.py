@@ -38,9 +38,42 @@ class RobotModel:
 
 def load_robot(cid: int, urdf: Path) -> int:
     """Load one robot (at the origin; position it with :func:`place_robot`); returns its
-    body id."""
-    return p.loadURDF(str(urdf), (0.0, 0.0, 0.0), flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_USE_IMPLICIT_CYLINDER,
-                      physicsClientId=cid)
+    body id. Sleeping is enabled: a robot at rest for about a second is deactivated and
+    costs (almost) nothing per step until :func:`wake` (motor commands do not wake it)."""
+    flags = p.URDF_USE_INERTIA_FROM_FILE | p.URDF_USE_IMPLICIT_CYLINDER | p.URDF_ENABLE_SLEEPING
+    return p.loadURDF(str(urdf), (0.0, 0.0, 0.0), flags=flags, physicsClientId=cid)
+
+
+def allow_sleep(cid: int, body: int, allowed: bool) -> None:
+    """Let a robot fall asleep once at rest (``allowed``), or wake it and keep it awake
+    (while it drives: its sleep timer then restarts from 0 at every step, so when it
+    stops it sleeps after the same rest time whatever happened before)."""
+    state = (p.ACTIVATION_STATE_ENABLE_SLEEPING if allowed
+             else p.ACTIVATION_STATE_DISABLE_SLEEPING | p.ACTIVATION_STATE_WAKE_UP)
+    p.changeDynamics(body, -1, activationState=state, physicsClientId=cid)
+
+
+def restart_sleep_timers(cid: int, bodies: list[int]) -> None:
+    """Put reused robots in the sleep state of freshly loaded ones (awake, timer 0).
+
+    PyBullet keeps a hidden per-body sleep timer that only a step can reset: lift the
+    robots out of contact, take one step with sleeping disabled, re-enable sleeping. The
+    caller then places the robots (pose and velocities reset). Without this, an episode
+    on a reused world differs from the same episode on a fresh one.
+    """
+    for body in bodies:
+        allow_sleep(cid, body, False)
+        p.resetBasePositionAndOrientation(body, (0.0, 0.0, 100.0), (0.0, 0.0, 0.0, 1.0),
+                                          physicsClientId=cid)
+    p.stepSimulation(physicsClientId=cid)
+    for body in bodies:
+        allow_sleep(cid, body, True)
+
+
+def reset_joints(cid: int, body: int, model: RobotModel) -> None:
+    """Both wheels of a reused robot back to angle 0 and speed 0 (as freshly loaded)."""
+    for j in model.wheel_joints:
+        p.resetJointState(body, j, 0.0, 0.0, physicsClientId=cid)
 
 
 def inspect_robot(cid: int, body: int) -> RobotModel:

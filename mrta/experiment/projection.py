@@ -1,0 +1,128 @@
+"""``mrta bench --experiment CONFIG [--runs N]``: what a whole sweep will cost, before it runs.
+
+Measures a sample of the sweep's own episodes on this machine's cores, in a process pool
+like ``mrta run``: for every cell one learning episode (scaled to the phase's
+``learning.learning_auctions`` by announced tasks) and ``samples`` evaluation episodes of
+every strategy. Evaluation episodes of ``policy_learner`` are played with the cell's true
+factors as the learned policy (a trained policy's stand-in: its allocation is what the
+sweep will see). The sweep is then replayed as the runner schedules it (learning phases on
+the pool, then one job per chunk of runs, each taken by the next free worker) with the
+measured durations:
+
+- ``projected_wall_s``: wall seconds of the whole sweep at N runs per cell and strategy on
+  ``workers`` processes (episode wall times measured under the current load);
+- ``projected_wall_s_cpu``: the same from CPU seconds (a machine nobody else uses);
+- ``core_hours``: CPU hours of the whole sweep (what a cluster would bill).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import statistics
+import time
+from collections import defaultdict
+from typing import Any
+
+from mrta.config import Config, replace
+from mrta.experiment.executors import make_executor
+from mrta.experiment.protocol import Cell, LearnedFactors, cell_team, cells, evaluation_run, learning_phase
+from mrta.experiment.runner import chunk_size, default_workers
+from mrta.motion import make_backend
+
+log = logging.getLogger(__name__)
+
+LEARN = "learning"
+RAY_ADVICE_H = 4.0  # projected wall hours beyond which the report suggests Ray
+
+
+def _stand_in(cfg: Config, cell: Cell) -> LearnedFactors:
+    """The cell's true factors as a learned policy (shape of the configured scope)."""
+    team = cell_team(cfg, cell)
+    f = [float(x) for x in team.true_factors]
+    policy: list[Any] = f if cfg.learning.scope == "centralized" else [list(f) for _ in f]
+    return LearnedFactors(cell, f, policy, f, 0, 0)
+
+
+def sample_episode(args: tuple[Config, Cell, str, int]) -> dict[str, Any]:
+    """Time one episode of the sweep in this process: (cfg, cell, strategy or LEARN, run).
+
+    Returns wall and CPU seconds, and for LEARN the tasks the episode announced."""
+    cfg, cell, what, run = args
+    c0, w0 = time.process_time(), time.perf_counter()
+    if what == LEARN:
+        per_episode = cfg.team.n_robots * cfg.tasks.per_robot
+        one = replace(cfg, **{"learning.learning_auctions": per_episode})
+        tasks = learning_phase(one, cell).auctions
+    else:
+        team = cell_team(cfg, cell)
+        backend = make_backend(cfg.backend, cfg)
+        try:
+            tasks = evaluation_run(cfg, cell, team, _stand_in(cfg, cell), what, run, backend).tasks_total
+        finally:
+            backend.close()
+    return {"cell": (cell.mu, cell.n_poor), "what": what, "run": run, "tasks": tasks,
+            "wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0}
+
+
+def schedule(durations: list[float], workers: int) -> float:
+    """Makespan (s) of jobs taken in order by the next free of ``workers`` workers."""
+    free = [0.0] * max(1, workers)
+    for d in durations:
+        i = min(range(len(free)), key=free.__getitem__)
+        free[i] += d
+    return max(free, default=0.0)
+
+
+def project_experiment(cfg: Config, runs: int | None = None, workers: int | None = None,
+                       samples: int = 1, source: str = "") -> dict[str, Any]:
+    """Sample the sweep of ``cfg`` and project it to ``runs`` runs per cell and strategy
+    (default: the config's) on ``workers`` processes (default: as ``mrta run``)."""
+    runs = runs or cfg.experiment.runs
+    workers = workers or cfg.experiment.workers or default_workers()
+    grid = cells(cfg)
+    strategies = list(cfg.experiment.strategies)
+    items: list[tuple[Config, Cell, str, int]] = [(cfg, c, LEARN, 0) for c in grid]
+    items += [(cfg, c, s, k) for c in grid for s in strategies for k in range(samples)]
+    t0 = time.perf_counter()
+    with make_executor("local", workers) as ex:
+        measured = list(ex.map_unordered(sample_episode, items))
+    sample_wall = time.perf_counter() - t0
+    per_job: dict[tuple[tuple[float, int], str], list[dict[str, Any]]] = defaultdict(list)
+    for m in measured:
+        per_job[(tuple(m["cell"]), m["what"])].append(m)
+    scale = cfg.learning.learning_auctions
+    total_tasks = len(grid) * len(strategies) * runs
+    chunk = chunk_size(cfg, total_tasks, workers)
+    out: dict[str, Any] = {"experiment": source or cfg.name, "backend": cfg.backend,
+                           "runs": runs, "workers": workers, "cells": len(grid),
+                           "strategies": strategies, "episodes_sampled": len(measured),
+                           "sample_wall_s": sample_wall}
+    for key in ("wall_s", "cpu_s"):
+        learn = []
+        for c in grid:
+            m = per_job[((c.mu, c.n_poor), LEARN)][0]
+            learn.append(m[key] * scale / max(m["tasks"], 1))
+        evals = []
+        for c in grid:
+            for s in strategies:
+                mean = statistics.fmean(m[key] for m in per_job[((c.mu, c.n_poor), s)])
+                evals += [mean * min(chunk, runs - i) for i in range(0, runs, chunk)]
+        wall = schedule(learn, workers) + schedule(evals, workers)
+        if key == "wall_s":
+            out["projected_wall_s"] = wall
+            out["learning_s_per_cell"] = statistics.fmean(learn)
+            out["episode_s_by_strategy"] = {
+                s: statistics.fmean(m[key] for c in grid for m in per_job[((c.mu, c.n_poor), s)])
+                for s in strategies}
+        else:
+            out["projected_wall_s_cpu"] = wall
+            out["core_hours"] = (sum(learn) + sum(evals)) / 3600.0
+    hours = out["projected_wall_s"] / 3600.0
+    out["advice"] = (f"about {hours:.1f} h on {workers} local worker(s)"
+                     + ("; consider --executor ray on more cores" if hours > RAY_ADVICE_H else ""))
+    log.info("projection of %s: %.0f s wall (%.0f s from cpu), %.2f core-hours", out["experiment"],
+             out["projected_wall_s"], out["projected_wall_s_cpu"], out["core_hours"])
+    if not math.isfinite(out["projected_wall_s"]):  # pragma: no cover - defensive
+        raise RuntimeError("projection failed: a sampled episode took no finite time")
+    return out

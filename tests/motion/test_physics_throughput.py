@@ -1,0 +1,82 @@
+"""Physics throughput features keep the physics: sleeping, dwell skipping, world reuse."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from mrta.config import PhysicsConfig
+from mrta.estimator import leg_time
+from mrta.motion.base import Completion, MotionParams, Task, WorldSpec
+from mrta.motion.physics import PhysicsBackend
+
+CFG = PhysicsConfig()
+
+
+def world(poses: list[tuple[float, float, float]], n_tasks: int) -> WorldSpec:
+    return WorldSpec(np.asarray(poses, dtype=float), np.ones((len(poses), n_tasks)), 20.0,
+                     MotionParams())
+
+
+def test_a_robot_asleep_after_a_long_rest_still_drives() -> None:
+    b = PhysicsBackend(CFG)
+    try:
+        b.reset(world([(2.0, 2.0, 0.0), (10.0, 10.0, 0.0)], 2))
+        b.assign(1, Task(0, 1, 12.0, 10.0, 30.0, 0.0), 0)  # keeps the world stepping
+        b.advance_to(20.0)  # robot 0 has rested (and slept) for 20 s
+        b.assign(0, Task(1, 0, 8.0, 2.0, 1.0, 20.0), 0)
+        done = {e.task_id: e.time for e in b.run_until_idle(200.0) if isinstance(e, Completion)}
+        est, _ = leg_time(2.0, 2.0, 0.0, 8.0, 2.0, 1.0, MotionParams())
+        assert 1 in done and done[1] - 20.0 == pytest.approx(est, rel=0.1)
+    finally:
+        b.close()
+
+
+def test_no_steps_while_every_busy_robot_dwells() -> None:
+    b = PhysicsBackend(CFG)
+    try:
+        b.reset(world([(2.0, 2.0, 0.0)], 2))
+        b.assign(0, Task(0, 0, 6.0, 2.0, 100.0, 0.0), 0)  # 4 m, then a 100 s dwell
+        b.assign(0, Task(1, 0, 6.0, 6.0, 1.0, 0.0), 1)
+        events = b.run_until_idle(500.0)
+        t = {e.task_id: e.time for e in events if isinstance(e, Completion)}
+        arrival = t[0] - 100.0
+        assert 3.5 < arrival < 6.0  # the dwell is counted in full, from the arrival
+        assert b.skipped > 90.0  # most of the dwell was skipped, not stepped
+        assert b.steps * CFG.dt < t[1] - 90.0
+        est, _ = leg_time(6.0, 2.0, 0.0, 6.0, 6.0, 1.0, MotionParams())
+        assert t[1] - t[0] == pytest.approx(est, rel=0.1)  # the next leg runs normally
+    finally:
+        b.close()
+
+
+def _episode(b: PhysicsBackend, seed: int) -> list:
+    rng = np.random.default_rng(seed)
+    poses = [(float(x), float(y), float(a)) for x, y, a in
+             zip(rng.uniform(2, 18, 3), rng.uniform(2, 18, 3), rng.uniform(-3, 3, 3), strict=True)]
+    b.reset(world(poses, 6))
+    for j, (tx, ty) in enumerate(rng.uniform(1, 19, (6, 2))):
+        b.assign(j % 3, Task(j, j % 3, float(tx), float(ty), 2.0, 0.0), j // 3)
+    return b.run_until_idle(300.0)
+
+
+def test_reused_world_gives_the_fresh_world_results() -> None:
+    """A worker's world is reused across episodes (not reloaded), and an episode's result
+    does not depend on the episodes that ran before it on the same world."""
+    fresh = {}
+    for seed in (1, 2):
+        b = PhysicsBackend(CFG)
+        try:
+            fresh[seed] = _episode(b, seed)
+        finally:
+            b.close()
+    b = PhysicsBackend(CFG)
+    try:
+        reused = [_episode(b, 1), _episode(b, 2), _episode(b, 1)]
+        assert b.worlds_built == 1
+    finally:
+        b.close()
+    assert reused == [fresh[1], fresh[2], fresh[1]]
+    assert all(math.isfinite(e.time) for e in fresh[2]) and len(fresh[2]) == 6
