@@ -5,7 +5,10 @@ Semantics mirror :class:`mrta.motion.kinematic.KinematicBackend`: a task complet
 unfinished tasks come back in the :class:`Failure` and the robot is dead afterwards.
 Poor performers are slow in the physics: every speed limit is divided by the per-task
 factor. Time advances in fixed steps of ``dt`` s with a controller update every
-``control_every`` steps; when no robot has a task, time jumps without stepping.
+``control_every`` steps; when no robot has a task, or every busy robot dwells and every
+robot is at rest, time jumps without stepping. Robots at rest sleep (PyBullet
+deactivation: almost free per step); a worker's world is reused across episodes of the
+same team size, arena and profiles (robots re-placed, not reloaded).
 
 Failure detectors (run at every control update): stall (no nominal progress toward the
 target for ``stall_time`` s), tipped (tilt beyond ``tip_angle`` rad), left the arena (beyond
@@ -16,6 +19,8 @@ moves it outside the arena.
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import logging
 import math
 from pathlib import Path
@@ -26,7 +31,7 @@ import pybullet as p
 from mrta.config import PhysicsConfig
 from mrta.estimator import remaining_leg_time
 from mrta.motion.base import Completion, Event, Failure, Fault, Task, WorldSpec, check_index
-from mrta.motion.physics import client, diffbot
+from mrta.motion.physics import client, diffbot, profiles
 from mrta.motion.physics.controller import ControllerGains, control
 
 log = logging.getLogger(__name__)
@@ -44,10 +49,13 @@ class _Bot:
     """Mutable per-robot state (pose is always measured from PyBullet)."""
 
     __slots__ = ("body", "queue", "mode", "turning", "factor", "wait_until", "pending",
-                 "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival")
+                 "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival", "state",
+                 "profiled")
 
-    def __init__(self, body: int) -> None:
+    def __init__(self, body: int, state: profiles.BodyState, profiled: bool = False) -> None:
         self.body = body
+        self.state = state  # physical profile: torque limits, axle height, battery
+        self.profiled = profiled  # physical team: the body makes it slow, never its factor
         self.queue: list[Task] = []
         self.mode = IDLE
         self.turning = True
@@ -88,13 +96,13 @@ class PhysicsBackend:
         self._n = 0
         self._busy = 0  # alive robots with a non-empty task list
         self._driving = 0  # robots in DRIVE mode
-        self.skipped = 0.0
+        self.skipped = 0.0  # s of physics time skipped while nothing moved
         self._cos_tip = math.cos(physics.tip_angle)
         self.model: diffbot.RobotModel | None = None
         self.gains = ControllerGains()
         self._joints: list[int] = []
-        self._forces: list[float] = []
-        self._loaded: tuple[int, float] | None = None  # (n_robots, arena m) of the loaded world
+        self._loaded: tuple | None = None  # (n_robots, arena m, profiles) of the loaded world
+        self._states0: list[profiles.BodyState] = []  # per body, as loaded
         self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
 
     # -- life cycle -------------------------------------------------------------------
@@ -104,7 +112,7 @@ class PhysicsBackend:
                 raise ValueError(f"unknown fault kind {f.kind!r} (valid: {', '.join(FAULT_KINDS)})")
             if not 0 <= f.robot < world.n_robots:
                 raise ValueError(f"fault on robot {f.robot}, but the world has {world.n_robots}")
-        key = (world.n_robots, world.arena_size)
+        key = (world.n_robots, world.arena_size, tuple(world.profiles))
         if self._bots and self._loaded == key:
             self._reuse_world(world)
         else:
@@ -120,11 +128,10 @@ class PhysicsBackend:
                 log.warning("nominal speed %.2f m/s exceeds the wheel limit %.2f m/s",
                             m.speed, g.max_wheel_speed * g.wheel_radius)
             self._joints = list(self.model.wheel_joints)
-            self._forces = [self.model.max_torque] * 2
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self.time = self._base = 0.0
         self._n = self.steps = self._busy = self._driving = 0
-        self.skipped = 0.0  # s of physics time skipped while nothing moved
+        self.skipped = 0.0
 
     def _build_world(self, world: WorldSpec) -> None:
         """Reset the PyBullet simulation and load the ground, walls and robots."""
@@ -133,30 +140,38 @@ class PhysicsBackend:
                                   self.walls, cfg.gui)
         self._bots = []
         self.model = None
-        for x, y, yaw in np.asarray(world.initial_poses, dtype=float):
-            body = diffbot.load_robot(cid, self.urdf)
-            if self.model is None:
-                self.model = diffbot.inspect_robot(cid, body)
+        believed = profiles.urdf_wheel_radius(self.urdf)
+        for i, (x, y, yaw) in enumerate(np.asarray(world.initial_poses, dtype=float)):
+            prof = world.profiles[i] if i < len(world.profiles) else None
+            body = diffbot.load_robot(cid, profiles.body_urdf(self.urdf, prof))
+            own = diffbot.inspect_robot(cid, body)  # the body's true geometry
+            if self.model is None:  # what the controller believes: the URDF's radius
+                self.model = dataclasses.replace(
+                    own, geometry=dataclasses.replace(own.geometry, wheel_radius=believed),
+                    height=believed)
                 self._joints = list(self.model.wheel_joints)
-                self._forces = [self.model.max_torque] * 2
-            diffbot.set_collision_groups(cid, body, self.model, cfg.robot_collisions)
-            diffbot.place_robot(cid, body, self.model, float(x), float(y), float(yaw))
-            bot = _Bot(body)
+            diffbot.set_collision_groups(cid, body, own, cfg.robot_collisions)
+            bot = _Bot(body, profiles.apply_profile(cid, body, own, prof, own.height),
+                       bool(world.profiles))
+            self._place(bot, float(x), float(y), float(yaw))
             self._bots.append(bot)
             self._send(bot, 0.0, 0.0)
+        self._states0 = [copy.deepcopy(bot.state) for bot in self._bots]
         self.worlds_built += 1
 
     def _reuse_world(self, world: WorldSpec) -> None:
-        """Same team size and arena as the loaded world: put the loaded robots back at the
-        new initial poses (standing still, wheels at rest, awake) instead of reloading."""
-        assert self.model is not None
+        """Same team size, arena and profiles as the loaded world: put the loaded robots
+        back at the new initial poses (standing still, wheels at rest, fresh batteries)
+        instead of reloading."""
         cid = self._cid
         diffbot.restart_sleep_timers(cid, [bot.body for bot in self._bots])
         bots = []
-        for bot, (x, y, yaw) in zip(self._bots, np.asarray(world.initial_poses, dtype=float)):
-            diffbot.place_robot(cid, bot.body, self.model, float(x), float(y), float(yaw))
-            diffbot.reset_joints(cid, bot.body, self.model)
-            fresh = _Bot(bot.body)
+        for bot, state0, (x, y, yaw) in zip(self._bots, self._states0,
+                                            np.asarray(world.initial_poses, dtype=float)):
+            fresh = _Bot(bot.body, copy.deepcopy(state0), bot.profiled)
+            self._place(fresh, float(x), float(y), float(yaw))
+            assert self.model is not None
+            diffbot.reset_joints(cid, fresh.body, self.model)
             bots.append(fresh)
             self._send(fresh, 0.0, 0.0)
         self._bots = bots
@@ -303,6 +318,8 @@ class PhysicsBackend:
             if not (lo <= x <= hi and lo <= y <= hi):
                 failed = self._fail(i, t, "left_arena", events)
                 continue
+            if bot.state.battery is not None:
+                self._update_battery(bot, t)
             if mode == WAIT:
                 if t + _EPS_T < bot.wait_until:
                     continue
@@ -318,9 +335,9 @@ class PhysicsBackend:
                 x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
             if dist <= tol:
                 bot.mode, bot.pending, bot.t_arrival = WAIT, True, t
-                self._driving -= 1
                 bot.wait_until = t + bot.queue[0].dwell * bot.factor
                 self._send(bot, 0.0, 0.0)
+                self._driving -= 1
                 diffbot.allow_sleep(cid, bot.body, True)  # may sleep once at rest
                 continue
             prog = dist * inv_speed + abs(err) * inv_turn  # controller.nominal_progress
@@ -340,7 +357,7 @@ class PhysicsBackend:
         task = bot.queue[0]
         bot.mode, bot.turning, bot.pending = DRIVE, True, False
         self._driving += 1
-        bot.factor = float(self._world.factor_table[i, task.task_id])
+        bot.factor = 1.0 if bot.profiled else float(self._world.factor_table[i, task.task_id])
         bot.tx, bot.ty = task.x, task.y
         bot.best, bot.best_t = math.inf, t
         diffbot.allow_sleep(self._cid, bot.body, False)  # awake while it drives
@@ -352,7 +369,19 @@ class PhysicsBackend:
         cmd[0], cmd[1] = left, right
         bot.last = (left, right)
         if self.model is not None:
-            diffbot.drive(self._cid, bot.body, self._joints, cmd, self._forces)
+            diffbot.drive(self._cid, bot.body, self._joints, cmd, bot.state.forces)
+
+    def _update_battery(self, bot: _Bot, t: float) -> None:
+        """Battery profile: new torque limits from the motor law, re-sent with the command."""
+        profiles.update_battery(self._cid, bot.body, self._joints, bot.state, bot.last, t)
+        if not bot.disabled:
+            diffbot.drive(self._cid, bot.body, self._joints, bot.cmd, bot.state.forces)
+
+    def _place(self, bot: _Bot, x: float, y: float, yaw: float) -> None:
+        """Put a robot's axle centre at (x, y) m, heading yaw rad, on its own wheels."""
+        assert self.model is not None
+        model = dataclasses.replace(self.model, height=bot.state.height)
+        diffbot.place_robot(self._cid, bot.body, model, x, y, yaw)
 
     def _fail(self, i: int, t: float, reason: str, events: list[Event]) -> bool:
         bot = self._bots[i]
@@ -388,7 +417,7 @@ class PhysicsBackend:
                                               physicsClientId=cid)
         elif fault.kind == "push_out":
             out = -(self.cfg.arena_margin + 2.0)
-            diffbot.place_robot(cid, bot.body, self.model, out, y, yaw)
+            self._place(bot, out, y, yaw)
         log.info("fault %s injected on robot %d at %.3f s", fault.kind, fault.robot, fault.time)
 
     # -- queries ----------------------------------------------------------------------
