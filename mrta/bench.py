@@ -19,16 +19,19 @@ log = logging.getLogger(__name__)
 
 def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
                   cell: Cell = Cell(2.0, 3)) -> dict[str, float]:
-    """Median and quartiles of wall ms per default episode on one core."""
+    """Median and quartiles of wall ms per default episode on one core; real-time
+    factors (simulated s per wall s, and per CPU s of this process: robust to a shared
+    machine)."""
     team = cell_team(cfg, cell)
     learned = learning_phase(replace(cfg, backend="kinematic"), cell)
     backend = make_backend(cfg.backend, cfg)
-    times, sim = [], []
+    times, cpus, sim = [], [], []
     try:
         for k in range(episodes):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = evaluation_run(cfg, cell, team, learned, strategy, k, backend)
             times.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
             sim.append(res.sim_time)
     finally:
         backend.close()
@@ -37,7 +40,8 @@ def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
     return {"ms_per_episode": 1e3 * med, "ms_per_episode_q1": 1e3 * q[0],
             "ms_per_episode_q3": 1e3 * q[2], "episodes": episodes,
             "sim_s_per_episode": statistics.median(sim),
-            "real_time_factor": statistics.median(s / t for s, t in zip(sim, times))}
+            "real_time_factor": statistics.median(s / t for s, t in zip(sim, times)),
+            "real_time_factor_cpu": statistics.median(s / c for s, c in zip(sim, cpus))}
 
 
 def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, record: bool = False,

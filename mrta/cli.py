@@ -124,10 +124,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
     if args.dt_study:
         from mrta.motion.physics.dtstudy import dt_study, dt_table
 
-        doc = {"dt_study": dt_study(cfg.physics)}
+        doc = {"dt_study": dt_study(cfg)}
         if not args.json:
             sys.stdout.write(dt_table(doc["dt_study"]) + "\n")
-            sys.stdout.write(f"recommended dt: {doc['dt_study']['recommended_dt']}\n")
+            sys.stdout.write(f"recommended dt: {doc['dt_study']['recommended_dt']}, profile dt: "
+                             f"{doc['dt_study']['recommended_profile_dt']}\n")
             return 0
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
         return 0

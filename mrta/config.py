@@ -114,8 +114,11 @@ class LearningConfig:
 class PhysicsConfig:
     """PyBullet backend settings (used with ``backend: physics``)."""
 
-    dt: float = _f(1.0 / 60.0, lo=0.0, lo_open=True, doc="physics time step, s")
-    control_every: int = _f(1, lo=1, doc="physics steps per controller update")
+    dt: float = _f(1.0 / 40.0, lo=0.0, lo_open=True,
+                   doc="physics time step, s (factor robots; see mrta bench --dt-study)")
+    profile_dt: float = _f(1.0 / 120.0, lo=0.0, lo_open=True,
+                           doc="physics time step for teams with physical profiles, s")
+    control_every: int = _f(2, lo=1, doc="physics steps per controller update (20 Hz at dt 1/40)")
     solver_iterations: int = _f(10, lo=1)
     urdf: str = _f("models/diffbot.urdf", doc="robot model, relative to the project root or absolute")
     arrival_tolerance: float = _f(0.15, lo=0.0, lo_open=True, doc="m")

@@ -80,3 +80,18 @@ def test_reused_world_gives_the_fresh_world_results() -> None:
         b.close()
     assert reused == [fresh[1], fresh[2], fresh[1]]
     assert all(math.isfinite(e.time) for e in fresh[2]) and len(fresh[2]) == 6
+
+
+def test_dt_study_flags_a_coarse_step_and_recommends_a_fine_one() -> None:
+    from mrta.config import Config
+    from mrta.motion.physics.dtstudy import dt_study, dt_table
+
+    doc = dt_study(Config(), dts=(1 / 240, 1 / 60, 1 / 8), iterations=(10,),
+                   types=[("factor 1", 1.0, None)])
+    worst = {(round(1 / r["dt"]), r["control_every"]): r["worst"] for r in doc["rows"]}
+    assert worst[(240, 1)] == 0.0  # the reference itself
+    assert 0.0 < worst[(60, 1)] <= 0.01 < worst[(8, 1)]
+    assert doc["recommended_dt"] == pytest.approx(1 / 60)
+    assert doc["recommended_profile_dt"] is None  # no profile types studied
+    assert (40, 2) in worst  # the configured dt and controller rate are always studied
+    assert "| 1/8 | 10 | 1 |" in dt_table(doc)

@@ -4,7 +4,8 @@ Semantics mirror :class:`mrta.motion.kinematic.KinematicBackend`: a task complet
 (physics time of arrival within ``arrival_tolerance``) + dwell * factor; a failed robot's
 unfinished tasks come back in the :class:`Failure` and the robot is dead afterwards.
 Poor performers are slow in the physics: every speed limit is divided by the per-task
-factor. Time advances in fixed steps of ``dt`` s with a controller update every
+factor. Time advances in fixed steps of ``physics.dt`` s (``physics.profile_dt`` for a team
+with physical profiles: torque- and traction-limited driving needs finer steps) with a controller update every
 ``control_every`` steps; when no robot has a task, or every busy robot dwells and every
 robot is at rest, time jumps without stepping. Robots at rest sleep (PyBullet
 deactivation: almost free per step); a worker's world is reused across episodes of the
@@ -88,6 +89,7 @@ class PhysicsBackend:
         self.urdf = client.resolve_urdf(physics.urdf, root)
         self.time = 0.0
         self.steps = 0  # physics steps taken since reset (for benchmarks)
+        self.dt = physics.dt  # s: physics.profile_dt for teams with physical profiles
         self._cid = client.connect(physics.gui)
         self._bots: list[_Bot] = []
         self._world: WorldSpec | None = None
@@ -112,6 +114,7 @@ class PhysicsBackend:
                 raise ValueError(f"unknown fault kind {f.kind!r} (valid: {', '.join(FAULT_KINDS)})")
             if not 0 <= f.robot < world.n_robots:
                 raise ValueError(f"fault on robot {f.robot}, but the world has {world.n_robots}")
+        self.dt = self.cfg.profile_dt if world.profiles else self.cfg.dt
         key = (world.n_robots, world.arena_size, tuple(world.profiles))
         if self._bots and self._loaded == key:
             self._reuse_world(world)
@@ -136,7 +139,7 @@ class PhysicsBackend:
     def _build_world(self, world: WorldSpec) -> None:
         """Reset the PyBullet simulation and load the ground, walls and robots."""
         cfg, cid = self.cfg, self._cid
-        client.build_static_world(cid, cfg.dt, cfg.solver_iterations, world.arena_size,
+        client.build_static_world(cid, self.dt, cfg.solver_iterations, world.arena_size,
                                   self.walls, cfg.gui)
         self._bots = []
         self.model = None
@@ -206,7 +209,7 @@ class PhysicsBackend:
         assert self._world is not None, "call reset(world) first"
         target = min(t, self._world.time_cap)
         events: list[Event] = []
-        dt, every, cid = self.cfg.dt, self.cfg.control_every, self._cid
+        dt, every, cid = self.dt, self.cfg.control_every, self._cid
         step = p.stepSimulation
         while True:
             if not self._busy:
@@ -239,12 +242,12 @@ class PhysicsBackend:
     def _skip_dwells(self, target: float) -> bool:
         """Nothing moves (every busy robot dwells, every robot at rest): move the clock
         to the next dwell end, fault or ``target`` without stepping. True if it jumped."""
-        now = self._base + self._n * self.cfg.dt
+        now = self._base + self._n * self.dt
         t_next = min(target, self._faults[0].time if self._faults else math.inf)
         for bot in self._bots:
             if bot.mode == WAIT and bot.queue and bot.wait_until < t_next:
                 t_next = bot.wait_until
-        if t_next - now < self.cfg.dt or not self._at_rest():
+        if t_next - now < self.dt or not self._at_rest():
             return False
         self._base, self._n = t_next, 0
         self.skipped += t_next - now
@@ -270,7 +273,7 @@ class PhysicsBackend:
                 bot.mode = IDLE
 
     def _stop(self, events: list[Event]) -> list[Event]:
-        self.time = max(self.time, self._base + self._n * self.cfg.dt)
+        self.time = max(self.time, self._base + self._n * self.dt)
         return _sorted(events)
 
     def _finish_dwells(self, target: float, events: list[Event]) -> None:
@@ -292,7 +295,7 @@ class PhysicsBackend:
         The hot loop of the backend: pose maths is inlined (see :func:`diffbot.axle_pose`
         and :func:`controller.nominal_progress`) and unchanged wheel commands are not re-sent.
         """
-        t = self._base + self._n * self.cfg.dt
+        t = self._base + self._n * self.dt
         while self._faults and self._faults[0].time <= t + _EPS_T:
             self._inject(self._faults.pop(0))
         assert self._world is not None and self.model is not None

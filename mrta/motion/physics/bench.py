@@ -67,6 +67,29 @@ def _bare_steps_per_s(backend: PhysicsBackend, world: WorldSpec, steps: int) -> 
     return steps / (time.process_time() - c0), steps / (time.perf_counter() - w0)
 
 
+class _StepTimer:
+    """Within ``with``: wall seconds spent inside ``pybullet.stepSimulation``."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+
+    def __enter__(self) -> _StepTimer:
+        self._orig = p.stepSimulation
+        clock, orig = time.perf_counter, self._orig
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t0 = clock()
+            out = orig(*args, **kwargs)
+            self.seconds += clock() - t0
+            return out
+
+        p.stepSimulation = timed
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        p.stepSimulation = self._orig
+
+
 def completion_times(cfg: PhysicsConfig, root: Path | None = None) -> dict[int, float]:
     """Completion time (s) of every task of a fixed 3-robot scenario."""
     world, lists = random_world(3, 3, 12.0, seed=7, dwell=2.0)
@@ -88,21 +111,27 @@ def bench_physics(cfg: PhysicsConfig | Config, n_robots: int = 6, seconds: float
     ``n_robots`` robots driving random waypoint lists for ``seconds`` s) and
     real_time_factor_cpu (per CPU s of this process),
     backend_steps_per_s and bare_steps_per_s (per CPU s of this process, robust to other
-    load on the machine), physics_share (backend / bare steps per s, both measured in this
-    call; physics_share_wall uses wall time), dt and fine_dt (s), dt_max_rel_diff and
+    load on the machine), physics_share (the share of the loop's wall time spent inside
+    ``stepSimulation``, timed around every call), physics_share_steps (backend / bare steps
+    per s, both measured in this call: a different figure once resting robots sleep, as
+    their steps cost less than the bare loop's six driving robots; _wall: from wall time),
+    dt and fine_dt (s), dt_max_rel_diff and
     dt_max_abs_diff (s): completion times of a fixed scenario at dt vs fine_dt = 1/240 s.
     """
     if isinstance(cfg, Config):
         cfg = cfg.physics
     world, lists = random_world(n_robots, 20, 20.0, seed)
     backend = PhysicsBackend(cfg, root=root)
-    rtf, rtf_cpu, own, bare, own_w, bare_w = [], [], [], [], [], []
+    rtf, rtf_cpu, own, bare, own_w, bare_w, inside = [], [], [], [], [], [], []
     try:
         for _ in range(repeats):
             _load(backend, world, lists)
+            timer = _StepTimer()
             c0, w0 = time.process_time(), time.perf_counter()
-            backend.advance_to(seconds)
+            with timer:
+                backend.advance_to(seconds)
             cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+            inside.append(timer.seconds / wall)
             steps = max(backend.steps, 1)
             rtf.append(seconds / wall)
             rtf_cpu.append(seconds / cpu)
@@ -120,14 +149,15 @@ def bench_physics(cfg: PhysicsConfig | Config, n_robots: int = 6, seconds: float
     ab = [abs(coarse[k] - fine[k]) for k in common]
     own_med, bare_med = statistics.median(own), statistics.median(bare)
     out = {
+        "physics_share": statistics.median(inside),
+        "physics_share_steps": own_med / bare_med,
         "n_robots": n_robots,
         "seconds": seconds,
         "real_time_factor": statistics.median(rtf),
         "real_time_factor_cpu": statistics.median(rtf_cpu),
         "backend_steps_per_s": own_med,
         "bare_steps_per_s": bare_med,
-        "physics_share": own_med / bare_med,
-        "physics_share_wall": statistics.median(own_w) / statistics.median(bare_w),
+        "physics_share_steps_wall": statistics.median(own_w) / statistics.median(bare_w),
         "dt": cfg.dt,
         "fine_dt": FINE_DT,
         "dt_tasks_compared": len(common),

@@ -39,7 +39,8 @@ class RobotModel:
 def load_robot(cid: int, urdf: Path) -> int:
     """Load one robot (at the origin; position it with :func:`place_robot`); returns its
     body id. Sleeping is enabled: a robot at rest for about a second is deactivated and
-    costs (almost) nothing per step until :func:`wake` (motor commands do not wake it)."""
+    costs (almost) nothing per step until woken by :func:`allow_sleep` (motor commands
+    do not wake it)."""
     flags = p.URDF_USE_INERTIA_FROM_FILE | p.URDF_USE_IMPLICIT_CYLINDER | p.URDF_ENABLE_SLEEPING
     return p.loadURDF(str(urdf), (0.0, 0.0, 0.0), flags=flags, physicsClientId=cid)
 

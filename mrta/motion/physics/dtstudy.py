@@ -1,15 +1,17 @@
 """``mrta bench --dt-study``: how completion times depend on the physics step and solver.
 
 For every robot type the physics offers (the paper's cost-factor robots: factor 1 = good,
-2 and 3 = the poor performers' means of Fig. 5), a fixed scenario (``N_ROBOTS`` robots, each
-driving ``N_TASKS`` random waypoints with a dwell, all of that type) runs at every
+2 and 3 = the poor performers' means of Fig. 5; and every physical profile at the middle
+of its configured range), a fixed scenario (``N_ROBOTS`` robots, each driving ``N_TASKS``
+random waypoints with a dwell, all of that type) runs at every
 (dt, solver iterations) of the grid; each run's completion times (s) are compared with the
 reference run at dt = 1/240 s and the configured solver iterations. Reported per
 configuration and type: the largest relative difference |t - t_ref| / t_ref over the tasks,
 and the bare stepping cost (CPU s per simulated s of ``COST_ROBOTS`` driving robots).
 
-The recommended default is the largest dt whose configurations stay within ``TOLERANCE``
-for every type at the configured solver iterations.
+The recommended ``physics.dt`` is the largest dt within ``TOLERANCE`` for every factor
+robot at the configured solver iterations; ``recommended_profile_dt`` the same for the
+physical profiles (``physics.profile_dt``; None when no dt coarser than 1/240 s is).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
-from mrta.config import PhysicsConfig
+from mrta.config import PROFILE_KINDS, Config, PhysicsConfig, RobotProfile
 from mrta.motion.base import Completion
 from mrta.motion.physics.backend import PhysicsBackend
 from mrta.motion.physics.bench import FINE_DT, random_world
@@ -33,16 +35,32 @@ log = logging.getLogger(__name__)
 
 DTS = (1 / 240, 1 / 120, 1 / 60, 1 / 45, 1 / 40, 1 / 30)  # s
 ITERATIONS = (10, 20)
-FACTORS = (1.0, 2.0, 3.0)  # robot types: good, and the poor performers' means of Fig. 5
+FACTORS = (1.0, 2.0, 3.0)  # factor robots: good, and the poor performers' means of Fig. 5
 TOLERANCE = 0.01  # largest relative completion-time difference from dt = 1/240 s
 N_ROBOTS, N_TASKS, ARENA, DWELL, SEED = 3, 4, 16.0, 5.0, 3
 COST_ROBOTS, COST_SECONDS = 6, 10.0
 
 
-def completion_times(cfg: PhysicsConfig, factor: float, root: Path | None = None) -> dict[int, float]:
-    """Completion time (s) of every task of the study scenario, all robots of ``factor``."""
+#: A robot type: (name, cost factor, physical profile or None).
+RobotType = tuple[str, float, RobotProfile | None]
+
+
+def robot_types(cfg: Config, factors: Sequence[float] = FACTORS) -> list[RobotType]:
+    """The factor robots, then one robot per physical profile (middle of its range)."""
+    types: list[RobotType] = [(f"factor {f:g}", f, None) for f in factors]
+    for kind in PROFILE_KINDS:
+        lo, hi = getattr(cfg.profiles.ranges, kind)
+        types.append((kind, 1.0, RobotProfile(0, kind, 0.5 * (lo + hi))))
+    return types
+
+
+def completion_times(cfg: PhysicsConfig, kind: RobotType, root: Path | None = None) -> dict[int, float]:
+    """Completion time (s) of every task of the study scenario, all robots of ``kind``."""
+    _, factor, profile = kind
     world, lists = random_world(N_ROBOTS, N_TASKS, ARENA, seed=SEED, dwell=DWELL)
-    world = dataclasses.replace(world, factor_table=np.full_like(world.factor_table, factor))
+    profs = tuple(dataclasses.replace(profile, robot=i) for i in range(N_ROBOTS)) if profile else ()
+    world = dataclasses.replace(world, factor_table=np.full_like(world.factor_table, factor),
+                                profiles=profs)
     backend = PhysicsBackend(cfg, root=root)
     try:
         backend.reset(world)
@@ -77,47 +95,78 @@ def stepping_cost(cfg: PhysicsConfig, root: Path | None = None) -> float:
         backend.close()
 
 
-def dt_study(cfg: PhysicsConfig, dts: Sequence[float] = DTS,
-             iterations: Sequence[int] = ITERATIONS, factors: Sequence[float] = FACTORS,
+def dt_study(config: Config, dts: Sequence[float] = DTS,
+             iterations: Sequence[int] = ITERATIONS, types: Sequence[RobotType] | None = None,
              root: Path | None = None) -> dict[str, Any]:
-    """Run the grid (module docstring); returns rows and the recommended dt (s)."""
-    ref_cfg = dataclasses.replace(cfg, dt=FINE_DT)
-    refs = {f: completion_times(ref_cfg, f, root) for f in factors}
+    """Run the grid (module docstring) for ``types`` (default :func:`robot_types`);
+    returns rows and the recommended dt (s)."""
+    cfg = config.physics
+    kinds = list(types) if types is not None else robot_types(config)
+    ref_cfg = dataclasses.replace(cfg, dt=FINE_DT, profile_dt=FINE_DT, control_every=1)
+    refs = {k[0]: completion_times(ref_cfg, k, root) for k in kinds}
+    grid = [(dt, its, 1) for dt in dts for its in iterations]
+    if cfg.control_every != 1:  # the configured controller rate, at the configured dt
+        grid.append((cfg.dt, cfg.solver_iterations, cfg.control_every))
     rows = []
-    for dt in dts:
-        for its in iterations:
-            c = dataclasses.replace(cfg, dt=dt, solver_iterations=its)
-            diffs: dict[str, float] = {}
-            for f in factors:
-                got, ref = completion_times(c, f, root), refs[f]
-                if set(got) != set(ref):
-                    diffs[f"{f:g}"] = float("inf")  # a task not completed at this dt
-                    continue
-                diffs[f"{f:g}"] = max(abs(got[k] - ref[k]) / ref[k] for k in ref)
-            row: dict[str, Any] = {"dt": dt, "steps_per_s": round(1.0 / dt), "solver_iterations": its,
-                   "max_rel_diff": diffs, "worst": max(diffs.values()),
-                   "cpu_s_per_sim_s": stepping_cost(c, root)}
-            log.info("dt 1/%d, %d iterations: worst %.4f, %.4f cpu s per sim s",
-                     row["steps_per_s"], its, row["worst"], row["cpu_s_per_sim_s"])
-            rows.append(row)
-    ok = [r["dt"] for r in rows
-          if r["solver_iterations"] == cfg.solver_iterations and r["worst"] <= TOLERANCE]
+    for dt, its, every in grid:
+        c = dataclasses.replace(cfg, dt=dt, profile_dt=dt, solver_iterations=its,
+                                control_every=every)
+        diffs: dict[str, float] = {}
+        for kind in kinds:
+            name = kind[0]
+            ref = refs[name]
+            got = ref if c == ref_cfg else completion_times(c, kind, root)
+            if set(got) != set(ref) or not ref:
+                diffs[name] = float("inf")  # a task not completed at this dt
+                continue
+            diffs[name] = max(abs(got[k] - ref[k]) / ref[k] for k in ref)
+        row: dict[str, Any] = {"dt": dt, "steps_per_s": round(1.0 / dt), "solver_iterations": its,
+               "control_every": every, "max_rel_diff": diffs, "worst": max(diffs.values()),
+               "cpu_s_per_sim_s": stepping_cost(c, root)}
+        log.info("dt 1/%d, %d iterations, control every %d: worst %.4f, %.4f cpu s per "
+                 "sim s", row["steps_per_s"], its, every, row["worst"], row["cpu_s_per_sim_s"])
+        rows.append(row)
+    factor_names = [k[0] for k in kinds if k[2] is None]
+    profile_names = [k[0] for k in kinds if k[2] is not None]
     return {"reference_dt": FINE_DT, "reference_iterations": cfg.solver_iterations,
-            "tolerance": TOLERANCE, "factors": list(factors),
+            "tolerance": TOLERANCE, "types": [k[0] for k in kinds],
             "scenario": {"robots": N_ROBOTS, "tasks_each": N_TASKS, "arena_m": ARENA,
                          "dwell_s": DWELL, "seed": SEED, "world": "empty"},
-            "rows": rows, "recommended_dt": max(ok, default=None),
-            "configured_dt": cfg.dt}
+            "rows": rows, "recommended_dt": _largest_ok(rows, factor_names, cfg.solver_iterations),
+            "recommended_profile_dt": _largest_ok(rows, profile_names, cfg.solver_iterations),
+            "configured_dt": cfg.dt, "configured_profile_dt": cfg.profile_dt,
+            "configured_control_every": cfg.control_every,
+            "configured_within_tolerance": {
+                n: d <= TOLERANCE for n, d in _configured_row(rows, cfg)["max_rel_diff"].items()}}
+
+
+def _configured_row(rows: list[dict[str, Any]], cfg: PhysicsConfig) -> dict[str, Any]:
+    """The row of the configured (dt, solver iterations, control_every)."""
+    for r in rows:
+        if (r["dt"], r["solver_iterations"], r["control_every"]) == (
+                cfg.dt, cfg.solver_iterations, cfg.control_every):
+            return r
+    return {"max_rel_diff": {}}
+
+
+def _largest_ok(rows: list[dict[str, Any]], names: list[str], iterations: int) -> float | None:
+    """Largest dt (s) within TOLERANCE for every type in ``names`` at ``iterations``
+    (None when no dt coarser than the reference is, or there are no such types)."""
+    if not names:
+        return None
+    ok = [r["dt"] for r in rows if r["solver_iterations"] == iterations and r["dt"] > FINE_DT
+          and r["control_every"] == 1 and all(r["max_rel_diff"][n] <= TOLERANCE for n in names)]
+    return max(ok, default=None)
 
 
 def dt_table(doc: dict[str, Any]) -> str:
     """The study as a Markdown table (for the README)."""
-    fs = [f"{f:g}" for f in doc["factors"]]
-    head = ("| dt (s) | solver iterations | " + " | ".join(f"factor {f}" for f in fs)
+    fs = doc["types"]
+    head = ("| dt (s) | solver iterations | control every | " + " | ".join(fs)
             + " | CPU s per sim s (6 robots) |")
-    lines = [head, "|" + "---|" * (len(fs) + 3)]
+    lines = [head, "|" + "---|" * (len(fs) + 4)]
     for r in doc["rows"]:
         cells = " | ".join(f"{100 * r['max_rel_diff'][f]:.2f} %" for f in fs)
-        lines.append(f"| 1/{r['steps_per_s']} | {r['solver_iterations']} | {cells} | "
+        lines.append(f"| 1/{r['steps_per_s']} | {r['solver_iterations']} | {r['control_every']} | {cells} | "
                      f"{r['cpu_s_per_sim_s']:.4f} |")
     return "\n".join(lines)
