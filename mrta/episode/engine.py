@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from mrta.auction.auctioneer import robots_in_range
 from mrta.auction.strategies import Strategy, make_strategy
 from mrta.config import Config
 from mrta.episode.allocation import Allocation
@@ -53,6 +54,9 @@ class Engine:
         self.sample_dt = self.events.pose_sample_dt
         self.next_sample = 0.0
         self.t_last = 0.0  # time of the latest announcement or event, s
+        self.comm_range = cfg.auction.comm_range
+        # each robot's head task leg: (start time s, nominal leg time s), for the learning signal
+        self.leg_start: list[tuple[float, float] | None] = [None] * self.n_robots
 
     # -- time ---------------------------------------------------------------------------
     def start(self, start: EpisodeStart) -> None:
@@ -108,17 +112,27 @@ class Engine:
         plan = self.allocation.plans[ev.robot]
         task = plan.pop_head(ev.task_id)
         ledger = self.ledger
-        rec, (_, raw, _, auctioneer) = ledger.complete(ev.time, ev.robot, ev.task_id,
-                                                       task.origin, not plan.tasks)
+        rec, (_, _, _, auctioneer) = ledger.complete(ev.time, ev.robot, ev.task_id,
+                                                     task.origin, not plan.tasks)
+        leg = self.leg_start[ev.robot]
+        self.leg_start[ev.robot] = (ev.time, plan.legs[0]) if plan.tasks else None
         bank = self.learner_bank
-        if bank is not None and raw > 0:
-            bank.observe(auctioneer, ev.robot, rec.actual / raw)
+        if bank is not None and leg is not None and leg[1] > 0:
+            # observed cost factor (paper Fig. 3): the robot's own execution of this task,
+            # from the start of its leg to completion, over the nominal estimate of that
+            # leg; insertions elsewhere in the queue do not enter it
+            near: Sequence[int] = ()
+            if bank.shares:
+                near = robots_in_range(auctioneer, self.backend.pose_list(),
+                                       self.allocation.alive, self.comm_range)
+            bank.observe(auctioneer, ev.robot, (ev.time - leg[0]) / leg[1], near)
         else:
             bank = None
         self.events.completed(rec, ledger, len(plan), bank)
 
     def _fail(self, ev: Failure) -> None:
         self.robot_failures += 1
+        self.leg_start[ev.robot] = None
         lost = self.allocation.fail(ev.robot, ev.task_ids)
         self.ledger.close_busy(ev.robot, ev.time)
         self.events.on_failure(ev.time, ev.robot, ev.reason, ev.task_ids)
@@ -140,6 +154,8 @@ class Engine:
         if winner is not None:
             bid = bids[winner]
             was_idle = allocation.assign(task, winner, bid, poses[winner])
+            if was_idle:
+                self.leg_start[winner] = (t, allocation.plans[winner].legs[0])
             self.ledger.award(task.task_id, winner,
                               (t, bid.seconds, adjusted[winner], task.origin), was_idle)
             queue_length = len(allocation.plans[winner])

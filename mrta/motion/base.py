@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from mrta.motion.degradation import RobotSchedule
+
 if TYPE_CHECKING:
     from mrta.config import RobotProfile
 
@@ -65,6 +67,8 @@ class WorldSpec:
     factor_table: shape (n_robots, n_tasks); executing task j takes robot i
         ``factor_table[i, j]`` times its nominal time (1.0 for good robots).
     arena_size: side of the square arena [0, size]^2 in m.
+    schedules: per-robot factor changes over time (:mod:`mrta.motion.degradation`),
+        evaluated at ``clock_offset`` + episode time (s) when a leg starts (kinematic).
     profiles: per robot, its physical profile or None (nominal body); empty for the
         paper's factor robots. With profiles the physics backend builds each body from
         its profile and ignores factor_table (the physics makes a robot slow); the
@@ -78,6 +82,8 @@ class WorldSpec:
     faults: tuple[Fault, ...] = ()
     time_cap: float = float("inf")
     profiles: tuple[RobotProfile | None, ...] = ()
+    schedules: tuple[RobotSchedule, ...] = ()
+    clock_offset: float = 0.0
 
     @property
     def n_robots(self) -> int:
