@@ -21,7 +21,8 @@ def test_time_episodes_reports_median_quartiles_and_real_time_factor(monkeypatch
         return SimpleNamespace(sim_time=100.0 * (k + 1))
 
     monkeypatch.setattr(bench, "evaluation_run", fake_run)
-    monkeypatch.setattr(bench, "time", SimpleNamespace(perf_counter=lambda: now[0]))
+    monkeypatch.setattr(bench, "time", SimpleNamespace(perf_counter=lambda: now[0],
+                                                       process_time=lambda: now[0]))
     cfg = replace(Config(), **{"team.n_robots": 3, "tasks.per_robot": 4,
                                "learning.learning_auctions": 20})
     d = bench.time_episodes(cfg, 5)
@@ -32,3 +33,4 @@ def test_time_episodes_reports_median_quartiles_and_real_time_factor(monkeypatch
     assert d["episodes"] == 5 and d["sim_s_per_episode"] == 300.0
     # sim / wall per episode: 25000, 25000, 50000, 33333, 250000 -> median 33333
     assert d["real_time_factor"] == pytest.approx(100_000.0 / 3)
+    assert d["real_time_factor_cpu"] == pytest.approx(100_000.0 / 3)  # same fake clock
