@@ -1,7 +1,7 @@
 # Validation of the learned factors under realistic motion (`mrta validate-physics`):
 # one cell (mu = 3, 3 poor of 6), theta learned on the kinematic model and, separately, on
 # PyBullet; then physics evaluation runs of naive, known_state and policy_learner started
-# from each learned policy. Sized to finish in about 10 min on 2 cores.
+# from each learned policy. Sized to finish in about 2 min on 2 cores (README: 116 s).
 name: validate_physics
 seed: 0
 backend: physics

@@ -56,10 +56,10 @@ def time_experiment(path: Path) -> dict[str, Any]:
 
 def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, record: bool = False,
               scale: bool = False, experiment: Path | None = None) -> dict[str, Any]:
-    """Collect the requested timing figures into one JSON-ready dict."""
+    """Collect the requested timing figures into one JSON-ready dict. ``episodes`` is
+    used as given (the CLI's default is 3 on physics); the recording overhead is measured
+    on at most 5 of them (``record_overhead_episodes`` says how many)."""
     cfg = replace(cfg, backend=backend)
-    if backend == "physics":
-        episodes = min(episodes, 3)
     doc: dict[str, Any] = {"backend": backend, **time_episodes(cfg, episodes)}
     if backend == "physics":
         from mrta.motion.physics.bench import bench_physics
@@ -74,7 +74,9 @@ def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, recor
     if record:
         from mrta.recording.bench import record_overhead
 
-        doc.update(record_overhead(cfg, episodes=max(1, min(episodes, 5))))
+        n_rec = max(1, min(episodes, 5))
+        doc.update(record_overhead(cfg, episodes=n_rec))
+        doc["record_overhead_episodes"] = n_rec
     if scale:
         from mrta.experiment.scaling import scaling_bench
 

@@ -16,8 +16,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from mrta.config import BACKENDS, Config, ConfigError, load_config, replace
+from mrta.config import BACKENDS, STRATEGIES, Config, ConfigError, load_config, replace
 from mrta.errors import MrtaError
+from mrta.experiment.executors import EXECUTORS
 
 log = logging.getLogger("mrta")
 
@@ -36,6 +37,12 @@ def _load(args: argparse.Namespace) -> Config:
             raise MrtaError(f"--runs: expected an integer >= 1, got {args.runs}")
         changes["experiment.runs"] = args.runs
     return replace(cfg, **changes) if changes else cfg
+
+
+def default_out(cfg: Config) -> Path:
+    """Default results folder: ``results/<config name>/<backend>/`` (a physics sweep of a
+    config never collides with its kinematic one)."""
+    return Path("results") / cfg.name / cfg.backend
 
 
 def _positive(name: str, value: int | None) -> int | None:
@@ -76,15 +83,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     from mrta.reports import write_figures
 
     cfg = _load(args)
-    out = Path(args.out) if args.out else Path("results") / cfg.name
+    out = Path(args.out) if args.out else default_out(cfg)
     workers = _positive("--workers", args.workers)
     summary = run_experiment(cfg, out, workers=workers, executor=args.executor,
                              address=args.address, progress=not args.no_progress)
     write_figures(cfg, out, summary)
-    if args.record:
+    if args.record_runs:
         from mrta.recording import record_runs
 
-        record_runs(cfg, out, args.record, Path(args.recordings) if args.recordings else None)
+        record_runs(cfg, out, args.record_runs,
+                    Path(args.recordings) if args.recordings else None)
     log.info("results in %s", out)
     for g in summary["groups"]:
         log.info("mu=%g poor=%d %-15s score %.5f +/- %.5f", g["mu"], g["n_poor"], g["strategy"],
@@ -108,7 +116,7 @@ def cmd_learn_curve(args: argparse.Namespace) -> int:
     from mrta.reports import learn_curve
 
     cfg = _load(args)
-    out = Path(args.out) if args.out else Path("results") / cfg.name
+    out = Path(args.out) if args.out else default_out(cfg)
     factor = args.true_factor if args.true_factor is not None else cfg.experiment.learn_curve_factor
     if factor <= 0:
         raise MrtaError(f"--true-factor: expected a number > 0, got {factor}")
@@ -121,8 +129,10 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from mrta.bench import run_bench
 
     cfg = load_config(args.config) if args.config else Config()
-    doc = run_bench(cfg, backend=args.backend or cfg.backend, episodes=args.episodes,
-                    record=args.record, scale=args.scale,
+    backend = args.backend or cfg.backend
+    episodes = _positive("--episodes", args.episodes) or DEFAULT_BENCH_EPISODES[backend]
+    doc = run_bench(cfg, backend=backend, episodes=episodes,
+                    record=args.with_recording, scale=args.scale,
                     experiment=Path(args.experiment) if args.experiment else None)
     if args.json:
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
@@ -130,6 +140,22 @@ def cmd_bench(args: argparse.Namespace) -> int:
         for k, v in doc.items():
             sys.stdout.write(f"{k}: {v}\n")
     return 0
+
+
+DEFAULT_BENCH_EPISODES = {"kinematic": 30, "physics": 3}  # a physics episode takes ~10 s
+
+
+class _Renamed(argparse.Action):
+    """An old option spelling: a one-line error naming the new one."""
+
+    def __init__(self, option_strings: list[str], dest: str, new: str = "", **kw: Any) -> None:
+        self.new = new
+        super().__init__(option_strings, dest, nargs=kw.pop("nargs", "?"), help=argparse.SUPPRESS,
+                         **kw)
+
+    def __call__(self, parser: argparse.ArgumentParser, namespace: argparse.Namespace,
+                 values: Any, option_string: str | None = None) -> None:
+        parser.error(f"{option_string}: {self.new}")
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -197,9 +223,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="warnings and errors only")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    def common(sp: argparse.ArgumentParser, runs: bool = False) -> None:
+    def common(sp: argparse.ArgumentParser, runs: bool = False, backend: bool = True) -> None:
         sp.add_argument("config", help="YAML config file")
-        sp.add_argument("--backend", choices=BACKENDS, help="motion backend (overrides config)")
+        if backend:
+            sp.add_argument("--backend", choices=BACKENDS, help="motion backend (overrides config)")
         sp.add_argument("--seed", type=int, help="the one seed (overrides config)")
         if runs:
             sp.add_argument("--runs", type=int, help="evaluation runs per cell and strategy")
@@ -207,12 +234,15 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("run", help="the full protocol for every (mu, n_poor) cell and strategy")
     common(sp, runs=True)
     sp.add_argument("--workers", type=int, help="processes (default: all cores)")
-    sp.add_argument("--executor", default="local", choices=["local", "ray"])
+    sp.add_argument("--executor", default="local", choices=EXECUTORS)
     sp.add_argument("--address", help="Ray cluster address (with --executor ray)")
-    sp.add_argument("--out", help="results folder (default results/<config name>/)")
-    sp.add_argument("--record", type=int, default=0, metavar="N",
+    sp.add_argument("--out", help="results folder (default results/<config name>/<backend>/)")
+    sp.add_argument("--record-runs", type=int, default=0, metavar="N",
                     help="save the first N evaluation runs of each cell and strategy as .rrd")
-    sp.add_argument("--recordings", help="folder for --record (default recordings/<config name>/)")
+    sp.add_argument("--record", action=_Renamed, new="renamed --record-runs N (how many runs "
+                    "of each cell and strategy to record)")
+    sp.add_argument("--recordings",
+                    help="folder for --record-runs (default recordings/<config name>/)")
     sp.add_argument("--no-progress", action="store_true", help="log lines instead of a bar")
     sp.set_defaults(func=cmd_run)
 
@@ -220,8 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     common(sp)
     sp.add_argument("--mu", type=_finite_float, required=True, help="poor performers' mean factor")
     sp.add_argument("--poor", type=int, required=True, help="number of poor performers")
-    sp.add_argument("--strategy", required=True,
-                    choices=["naive", "known_state", "policy_learner", "no_cooperation"])
+    sp.add_argument("--strategy", required=True, choices=STRATEGIES)
     sp.add_argument("--run", type=int, default=0, help="evaluation run index (its world)")
     sp.add_argument("--learned", help="learned_factors.json of a results folder (policy_learner)")
     sp.add_argument("--learn-backend", choices=BACKENDS,
@@ -232,14 +261,18 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("learn-curve", help="Fig. 4a: theta against evaluations")
     common(sp)
     sp.add_argument("--true-factor", type=_finite_float, help="the poor robot's factor (default 2)")
-    sp.add_argument("--out", help="output folder (default results/<config name>/)")
+    sp.add_argument("--out", help="output folder (default results/<config name>/<backend>/)")
     sp.set_defaults(func=cmd_learn_curve)
 
     sp = sub.add_parser("bench", help="timing figures")
     sp.add_argument("config", nargs="?", help="YAML config (default: built-in defaults)")
     sp.add_argument("--backend", choices=BACKENDS)
-    sp.add_argument("--episodes", type=int, default=30, help="episodes to time")
-    sp.add_argument("--record", action="store_true", help="also measure recording overhead")
+    sp.add_argument("--episodes", type=int,
+                    help="episodes to time (default 30 on kinematic, 3 on physics)")
+    sp.add_argument("--with-recording", action="store_true",
+                    help="also measure recording overhead")
+    sp.add_argument("--record", action=_Renamed, nargs=0,
+                    new="renamed --with-recording (also measure recording overhead)")
     sp.add_argument("--scale", action="store_true", help="episode time against team/task size")
     sp.add_argument("--experiment", help="also time a whole 'mrta run' of this config")
     sp.add_argument("--json", action="store_true", help="print JSON")
@@ -251,12 +284,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("validate-physics", help="learn on kinematic and on physics, evaluate on "
                         "physics: learned factors vs measured ratios, scores")
-    common(sp, runs=True)
+    common(sp, runs=True, backend=False)
+    sp.add_argument("--backend", action=_Renamed, new="not an option here: validate-physics "
+                    "always learns on kinematic and on physics and evaluates on physics")
     sp.add_argument("--workers", type=int, help="processes (default: all cores)")
-    sp.add_argument("--executor", default="local", choices=["local", "ray"])
+    sp.add_argument("--executor", default="local", choices=EXECUTORS)
     sp.add_argument("--address", help="Ray cluster address (with --executor ray)")
     sp.add_argument("--out", help="results folder (default results/<config name>/)")
-    sp.set_defaults(func=cmd_validate_physics)
+    sp.set_defaults(func=cmd_validate_physics, backend=None)
 
     sp = sub.add_parser("calibrate", help="drive each robot over seeded legs in physics: "
                         "calibration.json (actual / nominal ratio per robot and leg length)")

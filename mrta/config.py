@@ -20,13 +20,14 @@ from typing import Any
 
 import yaml
 
+from mrta.auction.plan import INSERTION_RULES
+from mrta.auction.strategies import STRATEGY_NAMES as STRATEGIES
 from mrta.errors import MrtaError
+from mrta.learning.rewards import REWARD_SHAPE_NAMES as REWARD_SHAPES
+from mrta.motion import BACKEND_NAMES as BACKENDS
 
-STRATEGIES = ("naive", "known_state", "policy_learner", "no_cooperation")
-INSERTION_RULES = ("append", "cheapest")
-REWARD_SHAPES = ("gaussian", "triangular", "log_gaussian")
+FAILED_AUCTIONEER_RULES = ("last_position", "handover", "hold")
 LEARNER_SCOPES = ("centralized", "per_auctioneer")
-BACKENDS = ("kinematic", "physics")
 PROFILE_KINDS = ("payload", "weak_motor", "wheel_radius", "low_traction", "battery")
 PROFILE_MODES = ("factor", "physical")
 
@@ -84,6 +85,11 @@ class TaskConfig:
 class AuctionConfig:
     comm_range: float | None = _f(30.0, lo=0.0, doc="m; null = unlimited")
     insertion: str = _f("append", choices=INSERTION_RULES, doc="O1 append or cheapest insertion")
+    failed_auctioneer: str = _f(
+        "last_position", choices=FAILED_AUCTIONEER_RULES,
+        doc="who auctions the tasks of a failed robot's stream: last_position (it still "
+            "does, from where it stopped), handover (the nearest live teammate), hold (nobody: "
+            "they count as failed)")
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,7 @@ def leg_time(
     bearing = math.atan2(dy, dx)
     t = dist / motion.speed + dwell
     if motion.count_rotation:
-        t += abs((bearing - yaw + math.pi) % TWO_PI - math.pi) / motion.turn_rate
+        t += abs(wrap_angle(bearing - yaw)) / motion.turn_rate
     return t, bearing
 
 

@@ -14,6 +14,8 @@ from typing import NamedTuple
 from mrta.estimator import leg_time
 from mrta.motion.base import MotionParams, Task
 
+INSERTION_RULES = ("append", "cheapest")  # where a new task goes on a list (RobotPlan.bid)
+
 
 class Bid(NamedTuple):
     """seconds: time from now to completion of the new task; position: list index;
@@ -55,7 +57,7 @@ class RobotPlan:
         if insertion == "append" or len(self.tasks) == 1:
             return best
         if insertion != "cheapest":
-            raise KeyError(f"unknown insertion rule {insertion!r}; valid: append, cheapest")
+            raise KeyError(f"unknown insertion rule {insertion!r}; valid: {', '.join(INSERTION_RULES)}")
         best_total = self._tail + t_new
         for index in range(1, len(self.tasks)):
             legs, _ = self._route_with(task, index)

@@ -13,10 +13,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mrta.learning.bank import LearnerBank
+if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
+    from mrta.learning.bank import LearnerBank
 
 
 @dataclass(frozen=True)
@@ -56,6 +58,9 @@ STRATEGIES: dict[str, Callable[[np.ndarray, LearnerBank | None], Strategy]] = {
     "policy_learner": _policy_learner,
     "no_cooperation": _no_cooperation,
 }
+
+
+STRATEGY_NAMES = tuple(STRATEGIES)
 
 
 def make_strategy(name: str, true_factors: np.ndarray, bank: LearnerBank | None = None) -> Strategy:

@@ -5,32 +5,53 @@ robots are alive; knows nothing of costs, rewards or observers.
 
 from __future__ import annotations
 
+import math
+
 from mrta.auction.auctioneer import choose_winner, robots_in_range
 from mrta.auction.plan import Bid, RobotPlan
 from mrta.auction.strategies import Strategy
+from mrta.config import FAILED_AUCTIONEER_RULES
 from mrta.motion.base import MotionBackend, MotionParams, Task
 
-Outcome = tuple[list[int], dict[int, Bid], dict[int, float], dict[int, float], int | None,
-                list[tuple[float, float, float]]]
-"""One offer (a plain tuple: this is the hot path): the bidders (id order), their bids,
-raw and adjusted bids (s) by robot, the winner (None: nobody alive in range) and the pose
-list the bids used."""
+Outcome = tuple[int | None, list[int], dict[int, Bid], dict[int, float], dict[int, float],
+                int | None, list[tuple[float, float, float]]]
+"""One offer (a plain tuple: this is the hot path): the auctioneer (None: the task is held,
+see ``failed_auctioneer``), the bidders (id order), their bids, raw and adjusted bids (s)
+by robot, the winner (None: nobody alive in range) and the pose list the bids used."""
 
 
 class Allocation:
     """Auctions of an ``n_robots`` team for one strategy on one backend.
 
     comm_range: m (None = unlimited); insertion: ``append`` or ``cheapest``
-    (:meth:`RobotPlan.bid`).
+    (:meth:`RobotPlan.bid`); failed_auctioneer: who auctions a task whose originator has
+    failed (``auction.failed_auctioneer``: ``last_position``, ``handover``, ``hold``).
     """
 
     def __init__(self, n_robots: int, motion: MotionParams, strategy: Strategy,
-                 backend: MotionBackend, comm_range: float | None, insertion: str) -> None:
+                 backend: MotionBackend, comm_range: float | None, insertion: str,
+                 failed_auctioneer: str = "last_position") -> None:
+        if failed_auctioneer not in FAILED_AUCTIONEER_RULES:
+            raise KeyError(f"unknown failed_auctioneer rule {failed_auctioneer!r}; valid: "
+                           f"{', '.join(FAILED_AUCTIONEER_RULES)}")
         self.plans = [RobotPlan(motion) for _ in range(n_robots)]
         self.alive = [True] * n_robots
         self.strategy, self.backend = strategy, backend
         self.comm_range, self.insertion = comm_range, insertion
+        self.failed_auctioneer = failed_auctioneer
         self.auctions = 0
+
+    def auctioneer(self, origin: int, poses: list[tuple[float, float, float]]) -> int | None:
+        """Who auctions a task of ``origin``'s stream: the originator while it is alive;
+        after it failed, per ``failed_auctioneer``: itself from its last pose, the live
+        teammate nearest that pose (ties: lowest id), or nobody (None)."""
+        if self.alive[origin] or self.failed_auctioneer == "last_position":
+            return origin
+        if self.failed_auctioneer == "hold":
+            return None
+        ox, oy = poses[origin][0], poses[origin][1]
+        live = [(math.hypot(p[0] - ox, p[1] - oy), i) for i, p in enumerate(poses) if self.alive[i]]
+        return min(live)[1] if live else None
 
     def offer(self, task: Task) -> Outcome:
         """Auction ``task`` (or hand it to its originator under no_cooperation): every robot
@@ -40,8 +61,13 @@ class Allocation:
         backend = self.backend
         poses = backend.pose_list()
         cooperative = self.strategy.cooperative
+        auctioneer = origin
         if cooperative:
-            bidders = robots_in_range(origin, poses, self.alive, self.comm_range)
+            chosen = self.auctioneer(origin, poses)
+            if chosen is None:  # held: nobody auctions it
+                return None, [], {}, {}, {}, None, poses
+            auctioneer = chosen
+            bidders = robots_in_range(auctioneer, poses, self.alive, self.comm_range)
             self.auctions += 1
         else:
             bidders = [origin] if self.alive[origin] else []
@@ -54,10 +80,10 @@ class Allocation:
             bid = bids[r] = plan.bid(task, remaining, poses[r], insertion)
             raw[r] = bid.seconds
         if cooperative:
-            winner, adjusted = choose_winner(origin, raw, self.strategy.adjust)
+            winner, adjusted = choose_winner(auctioneer, raw, self.strategy.adjust)
         else:
             winner, adjusted = (bidders[0] if bidders else None), raw
-        return bidders, bids, raw, adjusted, winner, poses
+        return auctioneer, bidders, bids, raw, adjusted, winner, poses
 
     def assign(self, task: Task, robot: int, bid: Bid, pose: tuple[float, float, float]) -> bool:
         """Put ``task`` on ``robot``'s list at the bid's position and hand it to the

@@ -77,13 +77,14 @@ class CompositeObserver(EpisodeObserver):
     # -- engine-facing batches (one call per engine step; records built only when heard) --
     def offered(self, time: float, task: Task, outcome: Outcome, reauction: bool,
                 cooperative: bool, queue_length: int) -> None:
-        """An offer ended: :meth:`on_auction` (cooperative strategies only) and, when
-        somebody won, :meth:`on_queue` with the winner's new list length."""
+        """An offer ended: :meth:`on_auction` (cooperative strategies, when the task was
+        auctioned at all) and, when somebody won, :meth:`on_queue` with the winner's new
+        list length."""
         if not self.observers:
             return
-        bidders, _, raw, adjusted, winner, _ = outcome
-        if cooperative:
-            self.on_auction(AuctionRecord(time, task, task.origin, tuple(bidders), raw,
+        auctioneer, bidders, _, raw, adjusted, winner, _ = outcome
+        if cooperative and auctioneer is not None:
+            self.on_auction(AuctionRecord(time, task, auctioneer, tuple(bidders), raw,
                                           adjusted, winner, reauction))
         if winner is not None:
             self.on_queue(time, winner, queue_length)

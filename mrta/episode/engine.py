@@ -46,7 +46,8 @@ class Engine:
         self.n_robots = team.n_robots
         self.events = CompositeObserver(observers)
         self.allocation = Allocation(self.n_robots, scenario.world(cfg).motion, strategy,
-                                     backend, cfg.auction.comm_range, cfg.auction.insertion)
+                                     backend, cfg.auction.comm_range, cfg.auction.insertion,
+                                     cfg.auction.failed_auctioneer)
         self.ledger = Ledger(self.n_robots, cfg.tasks.reward)
         self.reauctions = 0
         self.robot_failures = 0
@@ -134,14 +135,15 @@ class Engine:
         award; a task nobody can take counts as failed at the end."""
         allocation = self.allocation
         outcome = allocation.offer(task)
-        _, bids, _, adjusted, winner, poses = outcome
+        auctioneer, _, bids, _, adjusted, winner, poses = outcome
         t = self.backend.time
         queue_length = 0
         if winner is not None:
             bid = bids[winner]
             was_idle = allocation.assign(task, winner, bid, poses[winner])
             self.ledger.award(task.task_id, winner,
-                              (t, bid.seconds, adjusted[winner], task.origin), was_idle)
+                              (t, bid.seconds, adjusted[winner],
+                               task.origin if auctioneer is None else auctioneer), was_idle)
             queue_length = len(allocation.plans[winner])
         self.events.offered(t, task, outcome, reauction, self.strategy.cooperative, queue_length)
 

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from mrta.config import Config, RobotProfile, replace
-from mrta.estimator import leg_time
+from mrta.estimator import leg_time, wrap_angle
 from mrta.motion.base import Completion, Failure, MotionParams, Task, WorldSpec
 from mrta.rng import generator
 from mrta.scenario import Team
@@ -105,7 +105,7 @@ def drive_legs(cfg: Config, profiles: Sequence[RobotProfile | None]) -> list[lis
             x, y, yaw = backend.pose_list()[robot]
             tx, ty = targets[robot][k]
             nominal, bearing = leg_time(x, y, yaw, tx, ty, dwell, motion)
-            turn = (bearing - yaw + math.pi) % (2 * math.pi) - math.pi
+            turn = wrap_angle(bearing - yaw)
             given[robot] = (backend.time, nominal, turn)
             backend.assign(robot, Task(robot * legs_n + k, robot, tx, ty, dwell, backend.time), 0)
 
@@ -217,8 +217,8 @@ def run_calibration(cfg: Config, out: Path) -> dict[str, Any]:
     """Calibrate the team of every cell of ``cfg`` (``profiles.mode: physical``); write
     ``calibration.json`` into ``out`` and return its content."""
     from mrta.errors import MrtaError
+    from mrta.experiment.folder import prepare_out_dir
     from mrta.experiment.protocol import cells
-    from mrta.experiment.runner import prepare_out_dir
     from mrta.rng import generator as gen
     from mrta.scenario import make_team
 

@@ -22,8 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from mrta.config import Config, dump_config
+from mrta.config import Config
 from mrta.errors import MrtaError
+from mrta.experiment.folder import open_results
 from mrta.experiment.protocol import (
     Cell,
     LearnedFactors,
@@ -34,7 +35,7 @@ from mrta.experiment.protocol import (
     result_row,
 )
 from mrta.experiment.stats import mean_std, paired_difference
-from mrta.experiment.store import RunStore, atomic_write, rows_to_csv, run_key
+from mrta.experiment.store import atomic_write, rows_to_csv, run_key
 from mrta.motion import make_backend
 
 log = logging.getLogger(__name__)
@@ -111,29 +112,6 @@ class Progress:
     def close(self) -> None:
         if self._bar is not None:
             self._bar.close()
-
-
-def prepare_out_dir(out: Path) -> None:
-    """Create ``out`` (and parents); one-line errors when it cannot be written."""
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise MrtaError(f"{out}: cannot create the output folder ({exc.strerror})") from None
-    if not os.access(out, os.W_OK):
-        raise MrtaError(f"{out}: output folder is not writable")
-
-
-def _prepare_out(cfg: Config, out: Path) -> None:
-    """Create ``out`` or check that it holds results of this very config."""
-    text = dump_config(cfg)
-    prepare_out_dir(out)
-    existing = out / "config.yaml"
-    if existing.exists():
-        if existing.read_text(encoding="utf-8") != text:
-            raise MrtaError(f"{out}: holds results of a different config; use another --out "
-                            "(results are never mixed)")
-    else:
-        atomic_write(existing, text)
 
 
 def _learned(cfg: Config, out: Path, submit: Callable[..., Iterator[Any]]) -> dict[Cell, LearnedFactors]:
@@ -218,11 +196,7 @@ def run_experiment(cfg: Config, out: Path, workers: int | None = None, executor:
     """
     from mrta.experiment.executors import make_executor
 
-    _prepare_out(cfg, out)
-    store = RunStore(out)
-    store.lock()
-    try:
-        rows = store.load()
+    with open_results(cfg, out) as (store, rows):
         prime_teams(cfg, out)
         n_workers = workers or cfg.experiment.workers or default_workers()
         total = len(cells(cfg)) * len(cfg.experiment.strategies) * cfg.experiment.runs
@@ -248,8 +222,6 @@ def run_experiment(cfg: Config, out: Path, workers: int | None = None, executor:
                             "(same config, same --out) to resume", len(rows), total, store.path)
                 raise
         return finalize(cfg, out, list(rows.values()), learned)
-    finally:
-        store.close()
 
 
 def summarize(cfg: Config, rows: list[dict[str, Any]], learned: dict[Cell, LearnedFactors]) -> dict[str, Any]:

@@ -25,6 +25,7 @@ from typing import Any
 
 from mrta.config import Config, replace
 from mrta.errors import MrtaError
+from mrta.experiment.folder import open_results
 from mrta.experiment.protocol import (
     Cell,
     LearnedFactors,
@@ -34,14 +35,14 @@ from mrta.experiment.protocol import (
     learning_phase,
     result_row,
 )
-from mrta.experiment.runner import _prepare_out, default_workers, prime_teams
+from mrta.experiment.runner import default_workers, prime_teams
 from mrta.experiment.stats import mean_std, paired_difference
-from mrta.experiment.store import RunStore, atomic_write, rows_to_csv, run_key
-from mrta.motion import make_backend
+from mrta.experiment.store import atomic_write, rows_to_csv, run_key
+from mrta.motion import BACKEND_NAMES, make_backend
 
 log = logging.getLogger(__name__)
 
-LEARN_BACKENDS = ("kinematic", "physics")
+LEARN_BACKENDS = BACKEND_NAMES  # learn on every backend
 EVAL_BACKEND = "physics"
 
 
@@ -106,11 +107,7 @@ def run_validation(cfg: Config, out: Path, workers: int | None = None, executor:
     from mrta.experiment.executors import make_executor
 
     t0 = time.perf_counter()
-    _prepare_out(cfg, out)
-    store = RunStore(out)
-    store.lock()
-    try:
-        rows = store.load()
+    with open_results(cfg, out) as (store, rows):
         prime_teams(cfg, out)
         learned = _load_learned(out / "learned_factors.json")
         n_workers = workers or cfg.experiment.workers or default_workers()
@@ -134,8 +131,6 @@ def run_validation(cfg: Config, out: Path, workers: int | None = None, executor:
                 store.append([row])
                 rows[run_key(row)] = row
                 log.info("validation: %d runs done", len(rows))
-    finally:
-        store.close()
     doc = summarize_validation(cfg, list(rows.values()), learned)
     _write_outputs(cfg, out, list(rows.values()), learned, doc)
     log.info("validation took %.0f s on %d %s worker(s)", time.perf_counter() - t0, n_workers, executor)

@@ -36,6 +36,9 @@ REWARD_SHAPES: dict[str, Callable[[float], RewardFn]] = {
 }
 
 
+REWARD_SHAPE_NAMES = tuple(REWARD_SHAPES)
+
+
 def make_reward(shape: str, width: float) -> RewardFn:
     """The reward function ``shape`` with the given width."""
     try:

@@ -2,20 +2,35 @@
 
 from __future__ import annotations
 
-from mrta.config import Config
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
 from mrta.motion.base import MotionBackend
 
-BACKEND_NAMES = ("kinematic", "physics")
+if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
+    from mrta.config import Config
+
+def _kinematic(cfg: Config) -> MotionBackend:
+    from mrta.motion.kinematic import KinematicBackend
+
+    return KinematicBackend()
+
+
+def _physics(cfg: Config) -> MotionBackend:
+    from mrta.motion.physics import PhysicsBackend
+
+    return PhysicsBackend(cfg.physics, arena_walls=cfg.arena.walls)
+
+
+BACKENDS: dict[str, Callable[[Config], MotionBackend]] = {"kinematic": _kinematic,
+                                                          "physics": _physics}
+BACKEND_NAMES = tuple(BACKENDS)
 
 
 def make_backend(name: str, cfg: Config) -> MotionBackend:
-    """The backend called ``name`` (``kinematic`` or ``physics``); KeyError otherwise."""
-    if name == "kinematic":
-        from mrta.motion.kinematic import KinematicBackend
-
-        return KinematicBackend()
-    if name == "physics":
-        from mrta.motion.physics import PhysicsBackend
-
-        return PhysicsBackend(cfg.physics, arena_walls=cfg.arena.walls)
-    raise KeyError(f"unknown backend {name!r}; valid: {', '.join(BACKEND_NAMES)}")
+    """The backend called ``name`` (see :data:`BACKENDS`); KeyError otherwise."""
+    try:
+        factory = BACKENDS[name]
+    except KeyError:
+        raise KeyError(f"unknown backend {name!r}; valid: {', '.join(BACKEND_NAMES)}") from None
+    return factory(cfg)

@@ -50,11 +50,12 @@ def _allocation(strategy: str, factors: list[float], comm_range: float | None = 
 def test_allocation_nearest_wins_naive_but_known_state_avoids_the_poor_robot() -> None:
     task = Task(0, 0, 9.0, 0.0, 0.0, 0.0)  # 1 m from robot 1, 9 m from 0, 11 m from 2
     alloc, _ = _allocation("naive", [1.0, 5.0, 1.0])
-    bidders, _, raw, adjusted, winner, _ = alloc.offer(task)
+    auctioneer, bidders, _, raw, adjusted, winner, _ = alloc.offer(task)
+    assert auctioneer == 0
     assert bidders == [0, 1, 2] and winner == 1
     assert raw == pytest.approx({0: 9.0, 1: 1.0, 2: 11.0}) and adjusted == raw
     alloc, _ = _allocation("known_state", [1.0, 20.0, 1.0])
-    _, _, raw, adjusted, winner, _ = alloc.offer(task)
+    _, _, _, raw, adjusted, winner, _ = alloc.offer(task)
     assert winner == 0 and adjusted[1] == pytest.approx(20.0 * raw[1])
     assert alloc.auctions == 1 and not alloc.plans[0].tasks  # offer changes no list
 
@@ -62,17 +63,17 @@ def test_allocation_nearest_wins_naive_but_known_state_avoids_the_poor_robot() -
 def test_allocation_comm_range_dead_robots_and_failures() -> None:
     task = Task(0, 0, 9.0, 0.0, 0.0, 0.0)
     alloc, backend = _allocation("naive", [1.0, 1.0, 1.0], comm_range=15.0)
-    assert alloc.offer(task)[0] == [0, 1]  # robot 2 is 20 m away
-    _, bids, _, _, winner, poses = alloc.offer(task)
+    assert alloc.offer(task)[1] == [0, 1]  # robot 2 is 20 m away
+    _, _, bids, _, _, winner, poses = alloc.offer(task)
     assert winner == 1
     assert alloc.assign(task, 1, bids[1], poses[1]) is True
     assert [t.task_id for t in alloc.plans[1].tasks] == [0]
     with pytest.raises(RuntimeError, match="plan had"):
         alloc.fail(1, (7,))
     alloc, _ = _allocation("naive", [1.0, 1.0, 1.0])
-    alloc.assign(task, 1, alloc.offer(task)[1][1], backend.pose_list()[1])
+    alloc.assign(task, 1, alloc.offer(task)[2][1], backend.pose_list()[1])
     assert [t.task_id for t in alloc.fail(1, (0,))] == [0]
-    assert alloc.offer(task)[0] == [0, 2] and alloc.offer(task)[4] == 0
+    assert alloc.offer(task)[1] == [0, 2] and alloc.offer(task)[5] == 0
 
 
 class _Log(EpisodeObserver):

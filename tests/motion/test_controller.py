@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from mrta.estimator import wrap_angle as wrap
 from mrta.motion.physics.controller import (
     ControllerGains,
     DriveGeometry,
     control,
     nominal_progress,
     unicycle_to_wheels,
-    wrap,
 )
 
 GEOM = DriveGeometry(wheel_radius=0.05, axle_length=0.26, max_wheel_speed=30.0)

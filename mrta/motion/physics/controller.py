@@ -13,8 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
+from mrta.estimator import wrap_angle
 
 
 @dataclass(frozen=True, slots=True)
@@ -53,11 +52,6 @@ class ControllerGains:
 Command = tuple[float, float, bool, float, float]
 
 
-def wrap(a: float) -> float:
-    """Wrap an angle (rad) into [-pi, pi)."""
-    return (a + _PI) % _TWO_PI - _PI
-
-
 def unicycle_to_wheels(
     v: float, w: float, geom: DriveGeometry, max_wheel: float
 ) -> tuple[float, float]:
@@ -94,7 +88,7 @@ def control(
     dx = tx - x
     dy = ty - y
     dist = math.hypot(dx, dy)
-    err = wrap(math.atan2(dy, dx) - yaw)
+    err = wrap_angle(math.atan2(dy, dx) - yaw)
     aerr = abs(err)
     inv = 1.0 / factor
     w_max = gains.turn_rate * inv
