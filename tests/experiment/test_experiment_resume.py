@@ -72,7 +72,7 @@ def test_resume_skips_finished_runs(tiny_yaml: Path, tmp_path: Path, reference: 
 
 
 def test_different_config_is_refused(tmp_path: Path, reference: Path) -> None:
-    other = load_config(write_config(tmp_path, runs=7))
+    other = load_config(write_config(tmp_path, n_poor=[1]))  # (a larger runs would extend)
     before = (reference / "runs.jsonl").read_bytes()
     with pytest.raises(MrtaError, match="holds results of a different config"):
         runner.run_experiment(other, reference, workers=1, progress=False)
