@@ -51,6 +51,7 @@ class Engine:
         spec = scenario.world(cfg)
         self.allocation = Allocation(self.n_robots, spec.motion, strategy, backend,
                                      cfg.auction.comm_range, cfg.auction.insertion,
+                                     cfg.auction.failed_auctioneer,
                                      leg_model(spec.world, spec.knows_map))
         self.ledger = Ledger(self.n_robots, cfg.tasks.reward)
         self.reauctions = 0
@@ -152,7 +153,7 @@ class Engine:
         award; a task nobody can take counts as failed at the end."""
         allocation = self.allocation
         outcome = allocation.offer(task)
-        _, bids, _, adjusted, winner, poses = outcome
+        auctioneer, _, bids, _, adjusted, winner, poses = outcome
         t = self.backend.time
         queue_length = 0
         if winner is not None:
@@ -161,7 +162,8 @@ class Engine:
             if was_idle:
                 self.leg_start[winner] = (t, allocation.plans[winner].legs[0])
             self.ledger.award(task.task_id, winner,
-                              (t, bid.seconds, adjusted[winner], task.origin), was_idle)
+                              (t, bid.seconds, adjusted[winner],
+                               task.origin if auctioneer is None else auctioneer), was_idle)
             queue_length = len(allocation.plans[winner])
         self.events.offered(t, task, outcome, reauction, self.strategy.cooperative, queue_length)
 
