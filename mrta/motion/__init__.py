@@ -19,7 +19,8 @@ def _kinematic(cfg: Config) -> MotionBackend:
 def _physics(cfg: Config) -> MotionBackend:
     from mrta.motion.physics import PhysicsBackend
 
-    return PhysicsBackend(cfg.physics, arena_walls=cfg.arena.walls)
+    return PhysicsBackend(cfg.physics, arena_walls=cfg.arena.walls,
+                              robot_radius=cfg.robot.radius)
 
 
 BACKENDS: dict[str, Callable[[Config], MotionBackend]] = {"kinematic": _kinematic,

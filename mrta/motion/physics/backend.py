@@ -36,6 +36,7 @@ from mrta.motion.physics import client, diffbot, profiles
 from mrta.motion.physics.controller import ControllerGains, control
 from mrta.motion.physics.obstacles import build_obstacles
 from mrta.motion.physics.waypoints import path_remaining, plan_leg
+from mrta.motion.physics.yielding import Yielding
 
 log = logging.getLogger(__name__)
 
@@ -81,15 +82,17 @@ class PhysicsBackend:
     """:class:`~mrta.motion.base.MotionBackend` on one private PyBullet client.
 
     physics: the PyBullet settings; arena_walls: build walls around the arena;
-    root: directory a relative ``physics.urdf`` is resolved against (default: project root).
+    root: directory a relative ``physics.urdf`` is resolved against (default: project root);
+    robot_radius: footprint radius, m (``robot.radius``; ORCA's agent size).
     Raises FileNotFoundError when the URDF is missing.
     """
 
     name = "physics"
 
     def __init__(self, physics: PhysicsConfig, arena_walls: bool = False,
-                 root: Path | None = None) -> None:
+                 root: Path | None = None, robot_radius: float = 0.25) -> None:
         self.cfg = physics
+        self._radius = robot_radius
         self.walls = arena_walls
         self.urdf = client.resolve_urdf(physics.urdf, root)
         self.time = 0.0
@@ -111,6 +114,7 @@ class PhysicsBackend:
         self._loaded: tuple | None = None  # (n_robots, arena m, profiles, obstacles) loaded
         self._states0: list[profiles.BodyState] = []  # per body, as loaded
         self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
+        self._yielding: Yielding | None = None  # ORCA avoidance (physics.avoidance: orca)
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -137,6 +141,7 @@ class PhysicsBackend:
                 log.warning("nominal speed %.2f m/s exceeds the wheel limit %.2f m/s",
                             m.speed, g.max_wheel_speed * g.wheel_radius)
             self._joints = list(self.model.wheel_joints)
+        self._yielding = self._make_yielding(world)
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self.time = self._base = 0.0
         self._n = self.steps = self._busy = self._driving = 0
@@ -314,6 +319,9 @@ class PhysicsBackend:
         inv_speed, inv_turn = 1.0 / gains.speed, 1.0 / gains.turn_rate
         get_pose, atan2, cos, sin = p.getBasePositionAndOrientation, math.atan2, math.cos, math.sin
         failed = False
+        yielding = self._yielding
+        cmds: dict[int, tuple[float, float]] = {}  # with avoidance: decided after the loop
+        aims: dict[int, tuple[float, float, float]] = {}
         for i, bot in enumerate(self._bots):
             mode = bot.mode
             if mode == DEAD:
@@ -363,11 +371,47 @@ class PhysicsBackend:
             elif t - bot.best_t > stall:
                 failed = self._fail(i, t, "stall", events)
                 continue
+            if yielding is not None:
+                cmds[i], aims[i] = (left, right), (bot.tx, bot.ty, bot.factor)
+            elif not bot.disabled:
+                last = bot.last
+                if abs(left - last[0]) > COMMAND_EPS or abs(right - last[1]) > COMMAND_EPS:
+                    self._send(bot, left, right)
+        if yielding is not None:
+            self._yield(yielding, cmds, aims)
+        return failed
+
+    def _make_yielding(self, world: WorldSpec) -> Yielding | None:
+        """ORCA for this episode's bodies when ``physics.avoidance`` is ``orca``."""
+        if self.cfg.avoidance != "orca" or self.model is None:
+            return None
+        obstacles = world.world.obstacles if world.world is not None else ()
+        radius = self._radius
+        return Yielding(self._cid, [b.body for b in self._bots], self.model.com_offset[:2],
+                        self.gains, self.model.geometry, self.dt * self.cfg.control_every,
+                        radius, obstacles)
+
+    def _yield(self, yielding: Yielding, cmds: dict[int, tuple[float, float]],
+               aims: dict[int, tuple[float, float, float]]) -> None:
+        """Send the wheel commands after ORCA; re-plan the legs of robots it let go."""
+        out, released = yielding.apply(cmds, aims)
+        for i, (left, right) in out.items():
+            bot = self._bots[i]
             if not bot.disabled:
                 last = bot.last
                 if abs(left - last[0]) > COMMAND_EPS or abs(right - last[1]) > COMMAND_EPS:
                     self._send(bot, left, right)
-        return failed
+        assert self._world is not None
+        if self._world.world is None:
+            return
+        for i in released:
+            bot = self._bots[i]
+            if bot.mode == DRIVE and bot.queue:
+                task = bot.queue[0]
+                bot.path = plan_leg(self._world.world, self._pose(i), task.x, task.y)
+                bot.wp = 0
+                bot.tx, bot.ty = bot.path[0]
+                bot.rest = path_remaining(bot.path, 0, 1.0 / self.gains.speed)
 
     def _start_leg(self, i: int, bot: _Bot, t: float) -> None:
         assert self._world is not None

@@ -1,0 +1,116 @@
+"""Robots that yield: ORCA (pyrvo) with collisions on keeps chassis apart; deadlocks end in
+stall detection and re-auction; the holonomic -> differential-drive map."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from shapely import affinity
+from shapely.geometry import Polygon
+
+from mrta.config import config_from_dict
+from mrta.episode import run_episode
+from mrta.motion import make_backend
+from mrta.motion.avoidance import omni_to_diff
+from mrta.motion.base import Task
+from mrta.scenario import Scenario, Team
+
+# the diffbot footprint in its axle frame: chassis x in [-0.19, 0.11] m, wheels to |y| 0.145 m
+FOOTPRINT = Polygon([(-0.19, -0.145), (0.11, -0.145), (0.11, 0.145), (-0.19, 0.145)])
+
+
+def _cfg(avoidance: str, n: int, stall: float = 8.0):
+    return config_from_dict({
+        "backend": "physics", "arena": {"size": 12.0}, "team": {"n_robots": n},
+        "auction": {"comm_range": None}, "tasks": {"dwell": 1.0},
+        "physics": {"robot_collisions": True, "avoidance": avoidance, "stall_time": stall},
+        "experiment": {"n_poor": [0]}})
+
+
+class _Watch:
+    """Samples poses every 0.05 s: least footprint-to-footprint distance (m) and failures."""
+
+    pose_sample_dt = 0.05
+
+    def __init__(self) -> None:
+        self.gap = math.inf
+        self.failures: list[tuple[int, str, tuple[int, ...]]] = []
+
+    def __getattr__(self, name):
+        return lambda *a, **k: None
+
+    def on_poses(self, t, poses):
+        feet = [affinity.translate(affinity.rotate(FOOTPRINT, yaw, origin=(0, 0),
+                                                   use_radians=True), x, y)
+                for x, y, yaw in poses]
+        for i in range(len(feet)):
+            for j in range(i):
+                self.gap = min(self.gap, feet[i].distance(feet[j]))
+
+    def on_failure(self, time, robot, reason, task_ids):
+        self.failures.append((robot, reason, task_ids))
+
+
+def _crossing(avoidance: str):
+    """Four robots on a 4 m circle swap to the opposite side: all paths cross at the centre."""
+    poses, tasks = [], []
+    for k in range(4):
+        a = k * math.pi / 2
+        poses.append([6.0 + 4.0 * math.cos(a), 6.0 + 4.0 * math.sin(a), a + math.pi])
+        tasks.append(Task(k, k, 6.0 - 4.0 * math.cos(a), 6.0 - 4.0 * math.sin(a), 1.0,
+                          0.1 + 0.01 * k))
+    scenario = Scenario(np.array(poses), tuple(tasks), np.ones((4, 4)))
+    cfg = _cfg(avoidance, 4)
+    watch = _Watch()
+    backend = make_backend("physics", cfg)
+    try:
+        res = run_episode(cfg, scenario, Team(np.ones(4), ()), "no_cooperation", backend,
+                          observers=[watch])
+    finally:
+        backend.close()
+    return res, watch
+
+
+def test_orca_keeps_chassis_apart_on_crossing_paths() -> None:
+    res, watch = _crossing("orca")
+    assert res.tasks_completed == 4 and res.robot_failures == 0
+    assert watch.gap > 0.05  # measured 0.17 m: no two footprints ever touch
+    # the same crossing without avoidance: the chassis meet and the robots stall
+    res_none, watch_none = _crossing("none")
+    assert watch_none.gap < 0.01
+    assert res_none.robot_failures >= 2 and {w for _, w, _ in watch_none.failures} == {"stall"}
+
+
+def test_blocked_shared_target_ends_in_stall_and_reauction() -> None:
+    # robot 1 dwells 60 s on the point robot 0 must reach; ORCA keeps robot 0 away, so it
+    # stalls, fails, and its task goes to robot 1 (the only one left)
+    cfg = _cfg("orca", 2, stall=3.0)
+    poses = np.array([[2.0, 6.0, 0.0], [5.8, 6.0, 0.0]])
+    tasks = (Task(0, 1, 6.0, 6.0, 60.0, 0.1), Task(1, 0, 6.0, 6.0, 1.0, 1.0))
+    scenario = Scenario(poses, tasks, np.ones((2, 2)))
+    watch = _Watch()
+    backend = make_backend("physics", cfg)
+    try:
+        res = run_episode(cfg, scenario, Team(np.ones(2), ()), "naive", backend,
+                          observers=[watch])
+    finally:
+        backend.close()
+    assert res.assignments[0] == 1  # robot 1 sits on the point (it won the first auction)
+    assert watch.failures == [(0, "stall", (1,))]
+    assert res.reauctions == 1 and res.assignments[1] == 1
+    assert res.tasks_completed == 2 and res.tasks_failed == 0
+    assert watch.gap > 0.05
+
+
+@pytest.mark.parametrize("vx, vy, yaw, v, w", [
+    (1.0, 0.0, 0.0, 1.0, 0.0),                       # ahead: full speed, no turn
+    (0.0, 1.0, 0.0, 0.0, 1.5),                       # 90 deg left: turn in place, clipped
+    (-1.0, 0.0, 0.0, 0.0, -1.5),                     # behind (wraps to -pi): never reverse
+    (math.cos(0.1), math.sin(0.1), 0.0, math.cos(0.1), 0.4),  # small error: 0.1 / 0.25 s
+    (0.01, 0.0, 1.0, 0.0, 0.0),                      # below min speed: stop
+])
+def test_omni_to_diff(vx: float, vy: float, yaw: float, v: float, w: float) -> None:
+    got = omni_to_diff(vx, vy, yaw, w_max=1.5, guarantee_time=0.25)
+    assert got == pytest.approx((v, w), abs=1e-9)
