@@ -99,3 +99,20 @@ def test_oracle_share() -> None:
           "policy_learner@kinematic": {"score_mean": 13.0}, "policy_learner@physics": {"score_mean": 9.0}}
     assert oracle_share(sc) == {"policy_learner@kinematic": 0.75, "policy_learner@physics": -0.25}
     assert oracle_share({"naive": {"score_mean": 1.0}}) == {}
+
+
+def test_summary_reports_calibrated_true_factor_and_measured_ratio(tmp_path: Path) -> None:
+    from mrta.experiment.runner import run_experiment
+
+    doc = {**DOC, "backend": "kinematic", "tasks": {"per_robot": 6},
+           "learning": {"learning_auctions": 0}, "experiment": {**DOC["experiment"], "strategies": ["naive"]}}
+    cfg = config_from_dict(doc)
+    summary = run_experiment(cfg, tmp_path / "o", workers=1, progress=False)
+    cal = json.loads((tmp_path / "o" / "calibration.json").read_text())["cells"][0]["robots"]
+    assert "ratio_sum" not in (tmp_path / "o" / "runs.csv").read_text()
+    for f, e in zip(summary["factors"], cal):
+        assert f["true_factor"] == e["ratio_mean"]
+        # the kinematic backend runs each robot at its calibrated scalar: measured = scalar
+        assert f["completions"] > 0
+        assert f["measured_ratio"] == pytest.approx(e["ratio_mean"], rel=1e-6)
+    assert [f["poor"] for f in summary["factors"]].count(True) == 1
