@@ -43,12 +43,17 @@ def plot_fig5(summary: dict[str, Any], path: Path, title: str = "") -> Path:
         for j, s in enumerate(strategies):
             sel = {g["n_poor"]: g for g in groups if g["mu"] == mu and g["strategy"] == s}
             x = np.arange(len(poors)) + (j - (len(strategies) - 1) / 2) * width
+            base, _, learned_on = s.partition("@")  # validation variants: policy_learner@kinematic
             ax.bar(x, [sel[k]["score_mean"] for k in poors], width,
                    yerr=[sel[k]["score_std"] for k in poors], capsize=3,
-                   color=COLORS.get(s), label=s)
+                   color=COLORS.get(base), hatch="//" if learned_on == "kinematic" else None,
+                   edgecolor="white", label=s)
         ax.set_xticks(np.arange(len(poors)), [str(k) for k in poors])
-        ax.set_xlabel(f"poor performers on a team of {summary.get('n_robots', 6)}")
-        ax.set_title(f"mu = {mu:g}")
+        physical = summary.get("profiles") == "physical"
+        kind = "physically degraded robots" if physical else "poor performers"
+        ax.set_xlabel(f"{kind} on a team of {summary.get('n_robots', 6)}")
+        ax.set_title("physical profiles (true factor = calibrated ratio)" if physical
+                     else f"mu = {mu:g}")
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("average global score (reward / cost s)")
     axes[0][-1].legend(fontsize=8, loc="lower right")

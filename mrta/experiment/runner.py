@@ -279,7 +279,8 @@ def summarize(cfg: Config, rows: list[dict[str, Any]], learned: dict[Cell, Learn
             factors.append({"mu": cell.mu, "n_poor": cell.n_poor, "robot": robot,
                             "true_factor": f, "learned_factor": th, "poor": robot in poor,
                             **measured[robot]})
-    return {"name": cfg.name, "backend": cfg.backend, "seed": cfg.seed,
+    physical = {"profiles": "physical"} if cfg.profiles.mode == "physical" else {}
+    return {"name": cfg.name, "backend": cfg.backend, "seed": cfg.seed, **physical,
             "runs_per_group": cfg.experiment.runs, "groups": groups,
             "paired": paired, "factors": factors}
 

@@ -236,6 +236,7 @@ def _write_outputs(cfg: Config, out: Path, rows: list[dict[str, Any]],
     groups = [{"mu": c["mu"], "n_poor": c["n_poor"], "strategy": v, **s}
               for c in doc["cells"] for v, s in c["scores"].items()]
     summary = {"name": cfg.name, "backend": EVAL_BACKEND, "seed": cfg.seed,
+               "profiles": cfg.profiles.mode,
                "runs_per_group": cfg.experiment.runs, "groups": groups,
                "paired": [{"mu": c["mu"], "n_poor": c["n_poor"], **p} for c in doc["cells"] for p in c["paired"]],
                "factors": [{"mu": c["mu"], "n_poor": c["n_poor"], **r} for c in doc["cells"] for r in c["robots"]]}
