@@ -7,12 +7,10 @@ from __future__ import annotations
 
 import logging
 import statistics
-import tempfile
 import time
-from pathlib import Path
 from typing import Any
 
-from mrta.config import Config, load_config, replace
+from mrta.config import Config, replace
 from mrta.experiment.protocol import Cell, cell_team, evaluation_run, learning_phase
 from mrta.motion import make_backend
 
@@ -21,16 +19,19 @@ log = logging.getLogger(__name__)
 
 def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
                   cell: Cell = Cell(2.0, 3)) -> dict[str, float]:
-    """Median and quartiles of wall ms per default episode on one core."""
+    """Median and quartiles of wall ms per default episode on one core; real-time
+    factors (simulated s per wall s, and per CPU s of this process: robust to a shared
+    machine)."""
     team = cell_team(cfg, cell)
     learned = learning_phase(replace(cfg, backend="kinematic"), cell)
     backend = make_backend(cfg.backend, cfg)
-    times, sim = [], []
+    times, cpus, sim = [], [], []
     try:
         for k in range(episodes):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = evaluation_run(cfg, cell, team, learned, strategy, k, backend)
             times.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
             sim.append(res.sim_time)
     finally:
         backend.close()
@@ -39,23 +40,12 @@ def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
     return {"ms_per_episode": 1e3 * med, "ms_per_episode_q1": 1e3 * q[0],
             "ms_per_episode_q3": 1e3 * q[2], "episodes": episodes,
             "sim_s_per_episode": statistics.median(sim),
-            "real_time_factor": statistics.median(s / t for s, t in zip(sim, times))}
-
-
-def time_experiment(path: Path) -> dict[str, Any]:
-    """Wall time of a whole ``mrta run`` of ``path`` (all cores, fresh output folder)."""
-    from mrta.experiment.runner import run_experiment
-
-    cfg = load_config(path)
-    with tempfile.TemporaryDirectory() as tmp:
-        t0 = time.perf_counter()
-        run_experiment(cfg, Path(tmp) / "out", progress=False)
-        wall = time.perf_counter() - t0
-    return {"experiment": str(path), "experiment_wall_s": wall}
+            "real_time_factor": statistics.median(s / t for s, t in zip(sim, times)),
+            "real_time_factor_cpu": statistics.median(s / c for s, c in zip(sim, cpus))}
 
 
 def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, record: bool = False,
-              scale: bool = False, experiment: Path | None = None) -> dict[str, Any]:
+              scale: bool = False) -> dict[str, Any]:
     """Collect the requested timing figures into one JSON-ready dict."""
     cfg = replace(cfg, backend=backend)
     if backend == "physics":
@@ -79,6 +69,4 @@ def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, recor
         from mrta.experiment.scaling import scaling_bench
 
         doc["scaling"] = scaling_bench(cfg)
-    if experiment is not None:
-        doc.update(time_experiment(experiment))
     return doc

@@ -4,8 +4,12 @@ Semantics mirror :class:`mrta.motion.kinematic.KinematicBackend`: a task complet
 (physics time of arrival within ``arrival_tolerance``) + dwell * factor; a failed robot's
 unfinished tasks come back in the :class:`Failure` and the robot is dead afterwards.
 Poor performers are slow in the physics: every speed limit is divided by the per-task
-factor. Time advances in fixed steps of ``dt`` s with a controller update every
-``control_every`` steps; when no robot has a task, time jumps without stepping.
+factor. Time advances in fixed steps of ``physics.dt`` s (``physics.profile_dt`` for a team
+with physical profiles: torque- and traction-limited driving needs finer steps) with a controller update every
+``control_every`` steps; when no robot has a task, or every busy robot dwells and every
+robot is at rest, time jumps without stepping. Robots at rest sleep (PyBullet
+deactivation: almost free per step); a worker's world is reused across episodes of the
+same team size, arena and profiles (robots re-placed, not reloaded).
 
 Failure detectors (run at every control update): stall (no nominal progress toward the
 target for ``stall_time`` s), tipped (tilt beyond ``tip_angle`` rad), left the arena (beyond
@@ -16,6 +20,7 @@ moves it outside the arena.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import logging
 import math
@@ -35,6 +40,8 @@ log = logging.getLogger(__name__)
 IDLE, WAIT, DRIVE, DEAD = 0, 1, 2, 3
 FAULT_KINDS = ("disable", "tip", "push_out")
 PROGRESS_EPS = 0.05  # s of nominal time that count as progress for the stall detector
+REST_SPEED = 2e-3  # m/s: a base slower than this (and REST_TURN) is at rest
+REST_TURN = 1e-2  # rad/s
 COMMAND_EPS = 0.02  # rad/s (1 mm/s at the rim): smaller wheel-speed changes are not re-sent
 _EPS_T = 1e-9
 
@@ -82,6 +89,7 @@ class PhysicsBackend:
         self.urdf = client.resolve_urdf(physics.urdf, root)
         self.time = 0.0
         self.steps = 0  # physics steps taken since reset (for benchmarks)
+        self.dt = physics.dt  # s: physics.profile_dt for teams with physical profiles
         self._cid = client.connect(physics.gui)
         self._bots: list[_Bot] = []
         self._world: WorldSpec | None = None
@@ -89,10 +97,15 @@ class PhysicsBackend:
         self._base = 0.0  # physics time = _base + _n * dt
         self._n = 0
         self._busy = 0  # alive robots with a non-empty task list
+        self._driving = 0  # robots in DRIVE mode
+        self.skipped = 0.0  # s of physics time skipped while nothing moved
         self._cos_tip = math.cos(physics.tip_angle)
         self.model: diffbot.RobotModel | None = None
         self.gains = ControllerGains()
         self._joints: list[int] = []
+        self._loaded: tuple | None = None  # (n_robots, arena m, profiles) of the loaded world
+        self._states0: list[profiles.BodyState] = []  # per body, as loaded
+        self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -101,27 +114,14 @@ class PhysicsBackend:
                 raise ValueError(f"unknown fault kind {f.kind!r} (valid: {', '.join(FAULT_KINDS)})")
             if not 0 <= f.robot < world.n_robots:
                 raise ValueError(f"fault on robot {f.robot}, but the world has {world.n_robots}")
-        cfg, cid = self.cfg, self._cid
-        client.build_static_world(cid, cfg.dt, cfg.solver_iterations, world.arena_size,
-                                  self.walls, cfg.gui)
+        self.dt = self.cfg.profile_dt if world.profiles else self.cfg.dt
+        key = (world.n_robots, world.arena_size, tuple(world.profiles))
+        if self._bots and self._loaded == key:
+            self._reuse_world(world)
+        else:
+            self._build_world(world)
+            self._loaded = key
         self._world = world
-        self._bots = []
-        self.model = None
-        believed = profiles.urdf_wheel_radius(self.urdf)
-        for i, (x, y, yaw) in enumerate(np.asarray(world.initial_poses, dtype=float)):
-            prof = world.profiles[i] if i < len(world.profiles) else None
-            body = diffbot.load_robot(cid, profiles.body_urdf(self.urdf, prof))
-            own = diffbot.inspect_robot(cid, body)  # the body's true geometry
-            if self.model is None:  # what the controller believes: the URDF's radius
-                self.model = dataclasses.replace(
-                    own, geometry=dataclasses.replace(own.geometry, wheel_radius=believed),
-                    height=believed)
-            diffbot.set_collision_groups(cid, body, own, cfg.robot_collisions)
-            bot = _Bot(body, profiles.apply_profile(cid, body, own, prof, own.height),
-                       bool(world.profiles))
-            self._place(bot, float(x), float(y), float(yaw))
-            self._bots.append(bot)
-            self._send(bot, 0.0, 0.0)
         m = world.motion
         self.gains = ControllerGains(speed=m.speed, turn_rate=m.turn_rate)
         assert self.model is not None or not self._bots
@@ -133,11 +133,56 @@ class PhysicsBackend:
             self._joints = list(self.model.wheel_joints)
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self.time = self._base = 0.0
-        self._n = self.steps = self._busy = 0
+        self._n = self.steps = self._busy = self._driving = 0
+        self.skipped = 0.0
+
+    def _build_world(self, world: WorldSpec) -> None:
+        """Reset the PyBullet simulation and load the ground, walls and robots."""
+        cfg, cid = self.cfg, self._cid
+        client.build_static_world(cid, self.dt, cfg.solver_iterations, world.arena_size,
+                                  self.walls, cfg.gui)
+        self._bots = []
+        self.model = None
+        believed = profiles.urdf_wheel_radius(self.urdf)
+        for i, (x, y, yaw) in enumerate(np.asarray(world.initial_poses, dtype=float)):
+            prof = world.profiles[i] if i < len(world.profiles) else None
+            body = diffbot.load_robot(cid, profiles.body_urdf(self.urdf, prof))
+            own = diffbot.inspect_robot(cid, body)  # the body's true geometry
+            if self.model is None:  # what the controller believes: the URDF's radius
+                self.model = dataclasses.replace(
+                    own, geometry=dataclasses.replace(own.geometry, wheel_radius=believed),
+                    height=believed)
+                self._joints = list(self.model.wheel_joints)
+            diffbot.set_collision_groups(cid, body, own, cfg.robot_collisions)
+            bot = _Bot(body, profiles.apply_profile(cid, body, own, prof, own.height),
+                       bool(world.profiles))
+            self._place(bot, float(x), float(y), float(yaw))
+            self._bots.append(bot)
+            self._send(bot, 0.0, 0.0)
+        self._states0 = [copy.deepcopy(bot.state) for bot in self._bots]
+        self.worlds_built += 1
+
+    def _reuse_world(self, world: WorldSpec) -> None:
+        """Same team size, arena and profiles as the loaded world: put the loaded robots
+        back at the new initial poses (standing still, wheels at rest, fresh batteries)
+        instead of reloading."""
+        cid = self._cid
+        diffbot.restart_sleep_timers(cid, [bot.body for bot in self._bots])
+        bots = []
+        for bot, state0, (x, y, yaw) in zip(self._bots, self._states0,
+                                            np.asarray(world.initial_poses, dtype=float)):
+            fresh = _Bot(bot.body, copy.deepcopy(state0), bot.profiled)
+            self._place(fresh, float(x), float(y), float(yaw))
+            assert self.model is not None
+            diffbot.reset_joints(cid, fresh.body, self.model)
+            bots.append(fresh)
+            self._send(fresh, 0.0, 0.0)
+        self._bots = bots
 
     def close(self) -> None:
         client.disconnect(self._cid)
         self._bots = []
+        self._loaded = None
 
     # -- commands ---------------------------------------------------------------------
     def assign(self, robot: int, task: Task, index: int) -> None:
@@ -164,7 +209,7 @@ class PhysicsBackend:
         assert self._world is not None, "call reset(world) first"
         target = min(t, self._world.time_cap)
         events: list[Event] = []
-        dt, every, cid = self.cfg.dt, self.cfg.control_every, self._cid
+        dt, every, cid = self.dt, self.cfg.control_every, self._cid
         step = p.stepSimulation
         while True:
             if not self._busy:
@@ -182,14 +227,43 @@ class PhysicsBackend:
                 continue
             if self._base + (self._n + 1) * dt > target + _EPS_T:
                 break
-            if self._n % every == 0 and self._control(events):
-                return self._stop(events)
+            if self._n % every == 0:
+                if self._control(events):
+                    return self._stop(events)
+                if not self._driving and self._busy and self._skip_dwells(target):
+                    continue
             step(physicsClientId=cid)
             self._n += 1
             self.steps += 1
         self._finish_dwells(target, events)
         self.time = max(self.time, t)  # beyond world.time_cap the physics stays frozen
         return _sorted(events)
+
+    def _skip_dwells(self, target: float) -> bool:
+        """Nothing moves (every busy robot dwells, every robot at rest): move the clock
+        to the next dwell end, fault or ``target`` without stepping. True if it jumped."""
+        now = self._base + self._n * self.dt
+        t_next = min(target, self._faults[0].time if self._faults else math.inf)
+        for bot in self._bots:
+            if bot.mode == WAIT and bot.queue and bot.wait_until < t_next:
+                t_next = bot.wait_until
+        if t_next - now < self.dt or not self._at_rest():
+            return False
+        self._base, self._n = t_next, 0
+        self.skipped += t_next - now
+        return True
+
+    def _at_rest(self) -> bool:
+        """Every alive robot's base slower than REST_SPEED m/s and REST_TURN rad/s."""
+        cid, vel = self._cid, p.getBaseVelocity
+        for bot in self._bots:
+            if bot.mode == DEAD:
+                continue
+            (vx, vy, vz), (wx, wy, wz) = vel(bot.body, physicsClientId=cid)
+            if vx * vx + vy * vy + vz * vz > REST_SPEED ** 2 or \
+                    wx * wx + wy * wy + wz * wz > REST_TURN ** 2:
+                return False
+        return True
 
     def _jump(self, t: float) -> None:
         """Move the clock to ``t`` s without stepping (every robot is at rest)."""
@@ -199,7 +273,7 @@ class PhysicsBackend:
                 bot.mode = IDLE
 
     def _stop(self, events: list[Event]) -> list[Event]:
-        self.time = max(self.time, self._base + self._n * self.cfg.dt)
+        self.time = max(self.time, self._base + self._n * self.dt)
         return _sorted(events)
 
     def _finish_dwells(self, target: float, events: list[Event]) -> None:
@@ -221,7 +295,7 @@ class PhysicsBackend:
         The hot loop of the backend: pose maths is inlined (see :func:`diffbot.axle_pose`
         and :func:`controller.nominal_progress`) and unchanged wheel commands are not re-sent.
         """
-        t = self._base + self._n * self.cfg.dt
+        t = self._base + self._n * self.dt
         while self._faults and self._faults[0].time <= t + _EPS_T:
             self._inject(self._faults.pop(0))
         assert self._world is not None and self.model is not None
@@ -266,6 +340,8 @@ class PhysicsBackend:
                 bot.mode, bot.pending, bot.t_arrival = WAIT, True, t
                 bot.wait_until = t + bot.queue[0].dwell * bot.factor
                 self._send(bot, 0.0, 0.0)
+                self._driving -= 1
+                diffbot.allow_sleep(cid, bot.body, True)  # may sleep once at rest
                 continue
             prog = dist * inv_speed + abs(err) * inv_turn  # controller.nominal_progress
             if prog < bot.best - PROGRESS_EPS:
@@ -283,9 +359,11 @@ class PhysicsBackend:
         assert self._world is not None
         task = bot.queue[0]
         bot.mode, bot.turning, bot.pending = DRIVE, True, False
+        self._driving += 1
         bot.factor = 1.0 if bot.profiled else float(self._world.factor_table[i, task.task_id])
         bot.tx, bot.ty = task.x, task.y
         bot.best, bot.best_t = math.inf, t
+        diffbot.allow_sleep(self._cid, bot.body, False)  # awake while it drives
 
     def _send(self, bot: _Bot, left: float, right: float) -> None:
         if bot.disabled:
@@ -314,8 +392,11 @@ class PhysicsBackend:
         if bot.queue:
             self._busy -= 1
         bot.queue.clear()
+        if bot.mode == DRIVE:
+            self._driving -= 1
         bot.mode = DEAD
         self._send(bot, 0.0, 0.0)
+        diffbot.allow_sleep(self._cid, bot.body, True)
         log.info("robot %d failed at %.3f s (%s), %d tasks lost", i, t, reason, len(lost))
         events.append(Failure(t, i, reason, lost))
         return True
@@ -327,6 +408,7 @@ class PhysicsBackend:
             return
         assert self._world is not None and self.model is not None
         cid = self._cid
+        diffbot.allow_sleep(cid, bot.body, False)  # the fault acts on an awake body
         x, y, yaw = self._pose(fault.robot)
         if fault.kind == "disable":
             self._send(bot, 0.0, 0.0)
