@@ -91,8 +91,10 @@ def _learned_for(cfg: Config, cell: Cell, learned_path: Path | None,
 
 def episode_json(cfg: Config, mu: float, n_poor: int, strategy: str, run: int = 0,
                  learned_path: Path | None = None, learn_backend: str | None = None,
-                 record: Path | None = None) -> dict[str, Any]:
-    """One evaluation run of a cell as a JSON-ready dict (``mrta episode``)."""
+                 record: Path | None = None, spawn: int | None = None,
+                 connect: str | None = None) -> dict[str, Any]:
+    """One evaluation run of a cell as a JSON-ready dict (``mrta episode``); ``record``
+    saves a Rerun recording, ``spawn`` (a port) / ``connect`` (an address) stream it live."""
     if not 0 <= n_poor <= cfg.team.n_robots:
         raise MrtaError(f"--poor: expected 0..{cfg.team.n_robots} (team.n_robots), got {n_poor}")
     if mu <= 0:
@@ -104,12 +106,13 @@ def episode_json(cfg: Config, mu: float, n_poor: int, strategy: str, run: int = 
     learned = (_learned_for(cfg, cell, learned_path, learn_backend) if strategy == "policy_learner"
                else LearnedFactors.untrained(cell, team))
     observers: list[EpisodeObserver] = []
-    if record is not None:
-        from mrta.recording.recorder import RerunRecorder
-
-        observers.append(RerunRecorder(record, cfg))
     backend = make_backend(cfg.backend, cfg)
     try:
+        if record is not None or spawn is not None or connect is not None:
+            from mrta.recording import episode_recorder
+
+            observers.append(episode_recorder(cfg, cell, strategy, run, backend, learned,
+                                              path=record, spawn=spawn, connect=connect))
         res = evaluation_run(cfg, cell, team, learned, strategy, run, backend, observers)
     finally:
         backend.close()

@@ -45,9 +45,12 @@ class KinematicBackend:
     """Analytic unicycle model behind the :class:`~mrta.motion.base.MotionBackend` protocol."""
 
     name = "kinematic"
+    #: keep the motion keyframes of every episode for :meth:`motion_trace` (recordings)
+    trace_motion = False
 
     def __init__(self) -> None:
         self.time = 0.0
+        self._trace: list[list[tuple[float, float, float, float]]] | None = None
         self._robots: list[_Robot] = []
         self._world: WorldSpec | None = None
         self._faults: list = []
@@ -58,6 +61,16 @@ class KinematicBackend:
         self.time = 0.0
         self._robots = [_Robot(float(p[0]), float(p[1]), float(p[2])) for p in world.initial_poses]
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
+        self._trace = ([[(0.0, r.x, r.y, r.yaw)] for r in self._robots] if self.trace_motion
+                       else None)
+
+    def motion_trace(self) -> list[np.ndarray] | None:
+        """Per robot, keyframes (k, 4) as (t s, x m, y m, yaw rad) of the episode so far,
+        between which the motion is linear (turn, drive, dwell); yaw steps are shortest
+        turns. None unless :attr:`trace_motion` was set before :meth:`reset`."""
+        if self._trace is None:
+            return None
+        return [np.array(k, dtype=np.float64).reshape(-1, 4) for k in self._trace]
 
     def close(self) -> None:
         self._robots = []
@@ -89,6 +102,9 @@ class KinematicBackend:
         t2 = t1 + f * dist / m.speed
         t3 = t2 + f * task.dwell
         r.leg = _Leg(t0, t1, t2, t3, r.x, r.y, r.yaw, bearing, f)
+        if self._trace is not None:
+            self._trace[robot] += [(t0, r.x, r.y, r.yaw), (t1, r.x, r.y, bearing),
+                                   (t2, task.x, task.y, bearing), (t3, task.x, task.y, bearing)]
 
     # -- simulation -------------------------------------------------------------------
     def advance_to(self, t: float) -> list[Event]:
@@ -125,6 +141,9 @@ class KinematicBackend:
         r = self._robots[robot]
         x, y, yaw = self._pose(r, self.time)
         r.x, r.y, r.yaw = x, y, yaw
+        if self._trace is not None:  # the leg under way ends here
+            keys = [k for k in self._trace[robot] if k[0] < self.time]
+            self._trace[robot] = [*keys, (self.time, x, y, yaw)]
         lost = tuple(task.task_id for task in r.queue)
         r.queue.clear()
         r.leg = None

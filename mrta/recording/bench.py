@@ -21,8 +21,9 @@ def record_overhead(cfg: Config, episodes: int = 5, strategy: str = "policy_lear
 
     Same episodes (runs 0..episodes-1 of ``cell``) on ``cfg.backend``, alternating
     unrecorded and recorded so that drift affects both equally; ms are wall per episode.
+    The recorded time includes opening, writing and closing the .rrd file.
     """
-    from mrta.recording.recorder import RerunRecorder
+    from mrta.recording.runs import episode_recorder
 
     team = cell_team(cfg, cell)
     learned = learning_phase(replace(cfg, backend="kinematic"), cell)
@@ -36,7 +37,8 @@ def record_overhead(cfg: Config, episodes: int = 5, strategy: str = "policy_lear
                 evaluation_run(cfg, cell, team, learned, strategy, k, backend)
                 plain.append(time.perf_counter() - t0)
                 t0 = time.perf_counter()
-                rec = RerunRecorder(Path(tmp) / f"bench_{k}.rrd", cfg)
+                rec = episode_recorder(cfg, cell, strategy, k, backend, learned,
+                                       path=Path(tmp) / f"bench_{k}.rrd")
                 try:
                     evaluation_run(cfg, cell, team, learned, strategy, k, backend, [rec])
                 finally:

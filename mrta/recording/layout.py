@@ -1,51 +1,59 @@
-"""Entity paths, colours and the default blueprint of an mrta recording (no rerun state)."""
+"""Entity paths, colours and the default blueprint of an mrta episode recording.
+
+No recording state here: :func:`episode_blueprint` builds the layout from a few facts of the
+episode (team size, arena side in m, backend, expected length in s).
+"""
 
 from __future__ import annotations
 
 import colorsys
+from dataclasses import dataclass
 from typing import Any
 
+import rerun as rr
 import rerun.blueprint as rrb
 
 TIMELINE = "sim_time"
 
 ARENA = "/world/arena"
-TASKS = "/world/tasks"
+WALLS = "/world/walls"
+OBSTACLES = "/world/obstacles"
+ROBOTS = "/world/robots"
+HEADINGS = "/world/robots/heading"
+FAILED = "/world/robots/failed"
+TRAILS = "/world/trails"
+TASKS_OPEN = "/world/tasks/open"
+TASKS_DONE = "/world/tasks/done"
+TASKS_FAILED = "/world/tasks/failed"
 EVENTS = "/events"
-INFO = "/info"
+EPISODE = "/episode"
+THETA = "/metrics/theta"
+TRUE_FACTOR = "/metrics/true_factor"
+QUEUE = "/metrics/queue"
 TEAM_COST = "/metrics/team/cost"
 TEAM_REWARD = "/metrics/team/reward"
 TEAM_SCORE = "/metrics/score"
 
-#: task state -> RGBA colour of its marker
+STEP = rr.components.InterpolationMode.StepAfter
+
+#: seconds of path kept on the map behind each robot, and of completed tasks
+TRAIL_S = 120.0
+DONE_S = 60.0
+
+#: task state -> RGBA colour: achromatic, so that no state looks like a robot (robots get hues)
 STATE_COLOURS: dict[str, tuple[int, int, int, int]] = {
     "announced": (255, 255, 255, 255),
-    "assigned": (255, 200, 0, 255),
-    "completed": (40, 200, 80, 255),
-    "failed": (230, 40, 40, 255),
+    "assigned": (150, 150, 150, 255),
+    "completed": (95, 95, 95, 255),
+    "failed": (255, 255, 255, 255),
 }
-STATE_CODES = ("announced", "assigned", "completed", "failed")
+FAILED_ROBOT = (110, 110, 110)  # body colour of a failed robot
+OBSTACLE_COLOUR = (120, 105, 90)
 
 
-def robot_path(i: int) -> str:
-    """Transform (pose) entity of robot ``i``; its body is the static child ``body``."""
-    return f"/world/robots/robot_{i}"
-
-
-def trace_path(i: int) -> str:
-    return f"/world/traces/robot_{i}"
-
-
-def theta_path(i: int) -> str:
-    return f"/metrics/theta/robot_{i}"
-
-
-def true_factor_path(i: int) -> str:
-    return f"/metrics/true_factor/robot_{i}"
-
-
-def queue_path(i: int) -> str:
-    return f"/metrics/queue/robot_{i}"
+def speed_path(i: int) -> str:
+    """Commanded / wheel / body forward speed of robot ``i`` (physics only), m/s."""
+    return f"/metrics/speed/robot_{i}"
 
 
 def robot_colour(i: int, n: int) -> tuple[int, int, int]:
@@ -54,30 +62,121 @@ def robot_colour(i: int, n: int) -> tuple[int, int, int]:
     return int(255 * r), int(255 * g), int(255 * b)
 
 
-def default_blueprint(n_robots: int) -> rrb.Blueprint:
-    """Arena map (left), theta/queue/cost/score plots and the event log (right).
+def marker_length(arena: float, radius: float = 0.2) -> float:
+    """Length (m) of the arrow drawn for a robot: its diameter, enlarged to stay visible
+    in a big arena (the episode card says so)."""
+    return max(2.0 * radius, arena / 28.0)
 
-    Path traces are logged as one segment per pose sample; a per-entity visible time range
-    (-inf .. cursor) makes them cumulative.
-    """
-    upto_cursor = rrb.VisibleTimeRanges(rrb.VisibleTimeRange(
-        TIMELINE, start=rrb.TimeRangeBoundary.infinite(), end=rrb.TimeRangeBoundary.cursor_relative()))
-    overrides: dict[Any, Any] = {trace_path(i): upto_cursor for i in range(n_robots)}
-    return rrb.Blueprint(
+
+def robot_names(n: int) -> list[str]:
+    return [f"R{i}" for i in range(n)]
+
+
+@dataclass(frozen=True)
+class LayoutSpec:
+    """What the layout depends on: robots, arena side (m), backend, expected length (s)."""
+
+    n_robots: int
+    arena_size: float
+    speeds: bool = False
+    expected_s: float = 1800.0
+
+    @property
+    def playback_speed(self) -> float:
+        """Sim seconds per wall second so that the expected episode plays in about a minute."""
+        return float(max(1, round(self.expected_s / 60.0)))
+
+
+def _whole_episode() -> rrb.TimeAxis:
+    inf = rrb.TimeRangeBoundary.infinite()
+    return rrb.TimeAxis(view_range=rr.TimeRange(start=inf, end=inf))
+
+
+def _recent(seconds: float) -> rrb.VisibleTimeRanges:
+    """Data from ``seconds`` before the cursor up to the cursor."""
+    return rrb.VisibleTimeRanges(rrb.VisibleTimeRange(
+        TIMELINE, start=rrb.TimeRangeBoundary.cursor_relative(seconds=-seconds),
+        end=rrb.TimeRangeBoundary.cursor_relative()))
+
+
+def _plot(name: str, origin: str, legend: bool = False, contents: list[str] | None = None,
+          recent: float | None = None, styles: dict[str, Any] | None = None) -> rrb.TimeSeriesView:
+    axis = _whole_episode() if recent is None else rrb.TimeAxis(view_range=rr.TimeRange(
+        start=rrb.TimeRangeBoundary.cursor_relative(seconds=-recent),
+        end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.05 * recent)))
+    return rrb.TimeSeriesView(
+        name=name, origin=origin, contents=contents or ["$origin/**"], axis_x=axis,
+        plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=legend), overrides=styles)
+
+
+def _lines(n: int, width: float = 2.0, step: bool = False, **kw: Any) -> rr.SeriesLines:
+    """One series per robot, in the robots' colours, named R0..R{n-1}."""
+    return rr.SeriesLines(colors=[robot_colour(i, n) for i in range(n)], names=robot_names(n),
+                          widths=[width] * n, interpolation_mode=STEP if step else None, **kw)
+
+
+def arena_view(s: float) -> rrb.Spatial3DView:
+    """Top-down camera framing the ``s``-metre arena; trails and completed tasks limited to
+    the recent past so the map stays readable."""
+    eye = rrb.EyeControls3D(position=(s / 2, s / 2, 1.2 * s), look_target=(s / 2, s / 2, 0),
+                            eye_up=(0, 1, 0))
+    size = marker_length(s)
+    styles: dict[Any, Any] = {
+        TRAILS: [_recent(TRAIL_S), rr.LineStrips3D.from_fields(radii=[-1.2])],
+        ROBOTS: rr.Arrows3D.from_fields(radii=[0.12 * size], show_labels=True),
+        FAILED: rr.LineStrips3D.from_fields(colors=[(255, 60, 60)], radii=[-3.0]),
+        TASKS_OPEN: rr.Points3D.from_fields(radii=[-3.5], show_labels=True),
+        TASKS_DONE: [_recent(DONE_S), rr.Points3D.from_fields(
+            radii=[-2.0], colors=[STATE_COLOURS["completed"]])],
+        TASKS_FAILED: rr.LineStrips3D.from_fields(colors=[STATE_COLOURS["failed"]], radii=[-1.5]),
+    }
+    return rrb.Spatial3DView(name="Arena (top view)", origin="/world", eye_controls=eye,
+                             line_grid=False, overrides=styles)
+
+
+def episode_blueprint(spec: LayoutSpec) -> rrb.Blueprint:
+    """Map and auction log (left); episode card, theta, queues and the score (right);
+    on physics also commanded vs measured speed per robot. Plots span the whole episode."""
+    log_view = rrb.TextLogView(
+        name="Auctions and events", origin=EVENTS,
+        columns=rrb.TextLogColumns(
+            timeline_columns=[TIMELINE],
+            text_log_columns=[rrb.components.TextLogColumn("LogLevel"),
+                              rrb.components.TextLogColumn("Body"),
+                              rrb.components.TextLogColumn("EntityPath", visible=False)]))
+    left: list[rrb.Container | rrb.View] = [arena_view(spec.arena_size)]
+    shares = [5.0]
+    n = spec.n_robots
+    if spec.speeds:
+        left.append(rrb.Grid(*[_plot(
+            f"R{i} speed (m/s)", speed_path(i), legend=i == 0, recent=120.0,
+            styles={speed_path(i): rr.SeriesLines(
+                colors=[(160, 160, 160), robot_colour(i, n), (255, 255, 255)],
+                names=["commanded", "wheels", "body"], widths=[3.0, 1.5, 1.0])})
+            for i in range(n)], grid_columns=3))
+        shares.append(2.5)
+    left.append(log_view)
+    shares.append(2.0)
+    right = rrb.Vertical(
+        rrb.TextDocumentView(name="Episode", origin=EPISODE),
+        _plot("theta (lines) vs true factor (dots)", "/metrics", contents=[THETA, TRUE_FACTOR],
+              styles={THETA: _lines(n, 2.5, step=True), TRUE_FACTOR: rr.SeriesPoints(
+                  colors=[robot_colour(i, n) for i in range(n)],
+                  names=[f"{x} true f" for x in robot_names(n)], markers=["circle"] * n,
+                  marker_sizes=[2.5] * n)}),
+        _plot("Queue length (tasks)", QUEUE, legend=True, styles={QUEUE: _lines(n, step=True)}),
+        _plot("Score = reward / cost", TEAM_SCORE,
+              styles={TEAM_SCORE: rr.SeriesLines(colors=[(240, 240, 240)], widths=[2.0])}),
         rrb.Horizontal(
-            rrb.Spatial3DView(name="Arena", origin="/world", overrides=overrides),
-            rrb.Vertical(
-                rrb.TimeSeriesView(name="theta (solid) vs true factor", origin="/metrics",
-                                   contents=["/metrics/theta/**", "/metrics/true_factor/**"]),
-                rrb.TimeSeriesView(name="Queue length", origin="/metrics/queue"),
-                rrb.Horizontal(
-                    rrb.TimeSeriesView(name="Team cost and reward (s)", origin="/metrics/team"),
-                    rrb.TimeSeriesView(name="Score (reward / cost)", origin=TEAM_SCORE),
-                ),
-                rrb.TextLogView(name="Auctions and events", origin=EVENTS),
-                row_shares=[3, 2, 2, 3],
-            ),
-            column_shares=[3, 2],
-        ),
-        rrb.TimePanel(expanded=True),
+            _plot("Team cost (s)", TEAM_COST,
+                  styles={TEAM_COST: rr.SeriesLines(colors=[(230, 150, 60)], widths=[2.0])}),
+            _plot("Team reward", TEAM_REWARD,
+                  styles={TEAM_REWARD: rr.SeriesLines(colors=[(120, 190, 250)], widths=[2.0])})),
+        row_shares=[2.2, 3, 2, 2, 1.8],
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Vertical(*left, row_shares=shares), right, column_shares=[3, 2]),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.TimePanel(state="collapsed", timeline=TIMELINE, playback_speed=spec.playback_speed),
     )

@@ -1,19 +1,26 @@
-"""RerunRecorder: an episode observer that writes one .rrd file per episode.
+"""RerunRecorder: an episode observer that writes one recording per episode.
 
-Hooks only append to Python lists (a few us per event); everything is written in bulk with
+Hooks only append to Python lists (a few us per event); the data is written in bulk with
 ``send_columns`` when the episode ends or, at the latest, in :meth:`RerunRecorder.close`,
-which the engine's callers run in a ``finally`` (normal end, exceptions, Ctrl-C).
-Timeline ``sim_time`` (duration, s); positions in m, headings in rad.
+which the engine's callers run in a ``finally`` (normal end, exceptions, Ctrl-C). When
+streaming to a viewer (``spawn`` / ``connect``) the same writers also run about once a
+wall-clock second on the part of the episode simulated since the last flush.
+
+Poses: on the kinematic backend the recorder reads the backend's exact motion keyframes
+(:meth:`~mrta.motion.kinematic.KinematicBackend.motion_trace`) and samples them with
+numpy, so the engine takes no pose samples at all; otherwise the engine samples every
+``pose_sample_dt`` s. On physics the backend's ``speed_samples()`` (commanded, wheel and
+body forward speed, m/s) is read at every pose sample. Timeline ``sim_time`` (s).
 """
 
 from __future__ import annotations
 
-import json
 import logging
+import time as wall
 import uuid
-from dataclasses import fields
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import rerun as rr
@@ -23,70 +30,140 @@ from mrta.errors import MrtaError
 from mrta.motion.base import Task
 from mrta.observers import AuctionRecord, CompletionRecord, EpisodeObserver, EpisodeStart
 from mrta.recording import layout as L
-from mrta.recording import writers
+from mrta.recording import series, writers
+from mrta.recording.blueprints import cached_blueprint
+from mrta.recording.writers import Box, Cylinder
 
 if TYPE_CHECKING:  # pragma: no cover
     from mrta.episode import EpisodeResult
 
 log = logging.getLogger(__name__)
 
-class RerunRecorder(EpisodeObserver):
-    """Record one episode to ``path`` (.rrd) with its own ``rr.RecordingStream``.
+#: grid (s) on which kinematic keyframes are sampled for the map
+TRACE_DT = 1.0
+FLUSH_WALL_S = 1.0  # live streaming: flush about once per wall-clock second
 
-    pose_sample_dt: pose sampling grid (s) requested from the engine. ``recording_id``
-    defaults to a stable id derived from the application id, seed and file name, so equal
-    inputs give equal files (log time is disabled). ``close()`` is idempotent.
+
+def grpc_url(addr: str) -> str:
+    """``host:port``, ``port`` or a ``rerun+http://.../proxy`` URL -> the gRPC proxy URL."""
+    if "://" in addr:
+        return addr
+    host, _, port = addr.rpartition(":")
+    if not port.isdigit():
+        raise MrtaError(f"--connect: expected HOST:PORT, PORT or rerun+http://HOST:PORT/proxy, "
+                        f"got {addr!r}")
+    return f"rerun+http://{host or '127.0.0.1'}:{port}/proxy"
+
+
+class RerunRecorder(EpisodeObserver):
+    """Record one episode with its own ``rr.RecordingStream``: to ``path`` (.rrd), and/or
+    live to a spawned viewer (``spawn``: its port) or a running one (``connect``: address).
+
+    backend: the episode's motion backend (optional; gives exact kinematic motion and
+    physics speeds). name: the recording's name in the viewer; settings: extra facts for
+    the episode card (e.g. ``{"mu": 3, "run": 0}``); thetas0: each robot's theta at t = 0.
+    ``recording_id`` defaults to a stable id derived from the application id, seed and
+    name, so equal inputs give equal files (log time is disabled). ``close()`` is idempotent.
     """
 
-    def __init__(self, path: Path, cfg: Config, application_id: str = "mrta",
-                 pose_sample_dt: float = 0.5, recording_id: str | None = None) -> None:
-        self.path = Path(path)
+    def __init__(self, path: Path | None, cfg: Config, *, backend: Any = None,
+                 name: str | None = None, settings: Mapping[str, Any] | None = None,
+                 thetas0: Sequence[float] | None = None, spawn: int | None = None,
+                 connect: str | None = None, obstacles: Sequence[Box | Cylinder] = (),
+                 application_id: str = "mrta", pose_sample_dt: float = 0.5,
+                 recording_id: str | None = None) -> None:
+        self.path = Path(path) if path is not None else None
         self.cfg = cfg
-        self.pose_sample_dt = pose_sample_dt
-        try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise MrtaError(f"{self.path.parent}: cannot create the recording folder "
-                            f"({exc.strerror})") from None
+        self.name = name or (self.path.stem if self.path else f"{cfg.name} episode")
+        self.settings = dict(settings or {})
+        self.thetas0 = None if thetas0 is None else np.asarray(thetas0, dtype=np.float64)
+        self.backend = backend
+        self._trace = backend is not None and hasattr(backend, "trace_motion")
+        if self._trace:
+            backend.trace_motion = True
+        self.pose_sample_dt = None if self._trace else pose_sample_dt
+        #: trail segments join every k-th pose sample (about every 2 s)
+        self.trail_every = max(1, round(2.0 / (TRACE_DT if self._trace else pose_sample_dt)))
+        self._speeds = backend is not None and hasattr(backend, "speed_samples")
+        self.walls = writers.wall_boxes(cfg.arena.size) if (
+            cfg.arena.walls and cfg.backend == "physics") else []
+        self.obstacles = list(obstacles)
+        self.live = spawn is not None or connect is not None
         rid = recording_id or str(uuid.uuid5(uuid.NAMESPACE_URL,
-                                             f"{application_id}/{cfg.seed}/{self.path.name}"))
+                                             f"{application_id}/{cfg.seed}/{self.name}"))
         self.rec = rr.RecordingStream(application_id, recording_id=rid)
         self.rec.set_log_time_enabled(False)
         self.rec.set_log_tick_enabled(False)
-        try:
-            self.rec.save(self.path, default_blueprint=L.default_blueprint(cfg.team.n_robots))
-        except Exception as exc:  # rerun raises its own error types
-            self.rec.disconnect()
-            raise MrtaError(f"{self.path}: cannot write the recording ({exc})") from None
+        self._open_sinks(spawn, connect)
+        self.rec.send_recording_name(self.name)
         self._closed = False
-        self._written = False
+        self._final = False
+        self._lo = -np.inf  # sim time (s) written up to (live flushes)
+        self._last_flush = wall.monotonic()
+        self.styled = False  # static styles and scene written (first flush)
+        self._hi = np.inf
         self.start: EpisodeStart | None = None
         self.result: EpisodeResult | None = None
         self.last_time = 0.0
         # buffers (appended to by the hooks)
         self.pose_t: list[float] = []
         self.poses: list[np.ndarray] = []
+        self.speed_t: list[float] = []
+        self.speeds: list[np.ndarray] = []
         self.task_events: list[tuple[float, int, int, int]] = []  # (t, task, state code, robot)
         self.auctions: list[AuctionRecord] = []
         self.completions: list[CompletionRecord] = []
         self.failures: list[tuple[float, int, str, tuple[int, ...]]] = []
-        self.theta: dict[int, tuple[list[float], list[float]]] = {}
-        self.queue: dict[int, tuple[list[float], list[float]]] = {}
+        self.theta: list[tuple[float, int, float]] = []
+        self.queue: list[tuple[float, int, float]] = []
         self.score: list[tuple[float, float, float]] = []
+
+    def _open_sinks(self, spawn: int | None, connect: str | None) -> None:
+        n = self.cfg.team.n_robots
+        expected = (self.cfg.tasks.per_robot + 1) * self.cfg.tasks.interval
+        spec = L.LayoutSpec(n, float(self.cfg.arena.size), self._speeds, float(expected))
+        sinks: list[Any] = []
+        try:
+            if self.path is not None:
+                try:
+                    self.path.parent.mkdir(parents=True, exist_ok=True)
+                except OSError as exc:
+                    raise MrtaError(f"{self.path.parent}: cannot create the recording folder "
+                                    f"({exc.strerror})") from None
+                sinks.append(rr.FileSink(str(self.path)))
+            if spawn is not None:
+                rr.spawn(port=spawn, connect=False, recording=self.rec)
+                sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{spawn}/proxy"))
+            if connect is not None:
+                sinks.append(rr.GrpcSink(grpc_url(connect)))
+            if not sinks:
+                raise MrtaError("recording: give a file, spawn or connect")
+            self.rec.set_sinks(*sinks)
+            cached_blueprint(self.rec, spec)
+        except MrtaError:
+            self.rec.disconnect()
+            raise
+        except Exception as exc:  # rerun raises its own error types
+            self.rec.disconnect()
+            where = self.path if self.path is not None else "recording"
+            raise MrtaError(f"{where}: cannot open the recording ({exc})") from None
 
     # -- hooks (append only) ------------------------------------------------------------
     def on_start(self, start: EpisodeStart) -> None:
         if self.start is not None:
-            log.warning("%s: one recorder records one episode; ignoring a second on_start", self.path)
+            log.warning("%s: one recorder records one episode; ignoring a second on_start", self.name)
             return
         self.start = start
-        for i in range(len(start.true_factors)):
-            self.theta[i] = ([], [])
-            self.queue[i] = ([0.0], [0.0])
+        if self.thetas0 is None:
+            n = len(start.true_factors)
+            self.thetas0 = (np.array(start.true_factors, dtype=np.float64)
+                            if start.strategy == "known_state" else np.ones(n))
 
     def on_announce(self, time: float, task: Task) -> None:
         self.task_events.append((time, task.task_id, 0, -1))
         self.last_time = time
+        if self.live:
+            self._maybe_flush(time)
 
     def on_auction(self, record: AuctionRecord) -> None:
         self.auctions.append(record)
@@ -104,14 +181,10 @@ class RerunRecorder(EpisodeObserver):
         self.last_time = time
 
     def on_theta(self, time: float, robot: int, theta: float) -> None:
-        ts, vs = self.theta.setdefault(robot, ([], []))
-        ts.append(time)
-        vs.append(theta)
+        self.theta.append((time, robot, theta))
 
     def on_queue(self, time: float, robot: int, length: int) -> None:
-        ts, vs = self.queue.setdefault(robot, ([], []))
-        ts.append(time)
-        vs.append(float(length))
+        self.queue.append((time, robot, float(length)))
 
     def on_score(self, time: float, total_cost: float, total_reward: float) -> None:
         self.score.append((time, total_cost, total_reward))
@@ -119,44 +192,95 @@ class RerunRecorder(EpisodeObserver):
     def on_poses(self, time: float, poses: np.ndarray) -> None:
         self.pose_t.append(time)
         self.poses.append(np.array(poses[:, :3], dtype=np.float64))
+        if self._speeds:
+            self.speed_t.append(time)
+            self.speeds.append(np.asarray(self.backend.speed_samples(), dtype=np.float64))
         self.last_time = time
+        if self.live:
+            self._maybe_flush(time)
 
     def on_end(self, result: EpisodeResult) -> None:
         self.result = result
         self.last_time = max(self.last_time, result.sim_time)
-        self._write()
+        self._write_final()
 
     def close(self) -> None:
-        """Write whatever is buffered, then finalise the file (footer). Idempotent."""
+        """Write whatever is buffered, then finalise the sinks (file footer). Idempotent."""
         if self._closed:
             return
         self._closed = True
         try:
-            self._write()
+            self._write_final()
         finally:
+            if self._trace:
+                self.backend.trace_motion = False
             try:
                 self.rec.flush()
             finally:
                 self.rec.disconnect()
 
-    # -- bulk writing -------------------------------------------------------------------
-    def _write(self) -> None:
-        if self._written:
+    # -- poses --------------------------------------------------------------------------
+    def pose_samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """Sample times (m,) s and poses (m, n, 3) as (x m, y m, yaw rad)."""
+        if self._trace:
+            keys = self.backend.motion_trace() or []
+            if not keys:
+                return np.zeros(0), np.zeros((0, 0, 3))
+            grid = np.arange(0.0, self.last_time + 1e-9, TRACE_DT)
+            if len(grid) == 0 or grid[-1] < self.last_time:
+                grid = np.append(grid, self.last_time)
+            out = np.empty((len(grid), len(keys), 3))
+            for i, k in enumerate(keys):
+                out[:, i, 0] = np.interp(grid, k[:, 0], k[:, 1])
+                out[:, i, 1] = np.interp(grid, k[:, 0], k[:, 2])
+                out[:, i, 2] = np.interp(grid, k[:, 0], np.unwrap(k[:, 3]))
+            return grid, out
+        if not self.poses:
+            return np.zeros(0), np.zeros((0, 0, 3))
+        return np.asarray(self.pose_t), np.stack(self.poses)
+
+    def pose_at(self, robot: int, t: float) -> tuple[float, float, float]:
+        """Pose of ``robot`` at ``t`` s (the latest sample at or before t)."""
+        ts, p = self.pose_samples()
+        if len(ts) == 0:
+            assert self.start is not None
+            x, y, yaw = self.start.initial_poses[robot]
+            return float(x), float(y), float(yaw)
+        j = max(0, int(np.searchsorted(ts, t + 1e-9)) - 1)
+        x, y, yaw = p[j, robot]
+        return float(x), float(y), float(yaw)
+
+    # -- writing ------------------------------------------------------------------------
+    def window(self, times: np.ndarray | Sequence[float]) -> np.ndarray:
+        """Mask of the times (s) that belong to the current flush."""
+        t = np.asarray(times, dtype=np.float64)
+        return (t > self._lo) & (t <= self._hi)
+
+    def _maybe_flush(self, now: float) -> None:
+        if wall.monotonic() - self._last_flush >= FLUSH_WALL_S and self.start is not None:
+            self._write(hi=np.nextafter(now, -np.inf))
+            self._last_flush = wall.monotonic()
+
+    @property
+    def final(self) -> bool:
+        """True while writing the last flush (episode ended or recorder closed)."""
+        return bool(self._hi == np.inf)
+
+    def _write_final(self) -> None:
+        if self._final:
             return
-        self._written = True
+        self._final = True
         if self.start is None:
-            log.warning("%s: episode never started; the recording holds no data", self.path)
+            log.warning("%s: episode never started; the recording holds no data", self.name)
             return
-        for part in writers.PARTS:
+        self._write(hi=np.inf)
+
+    def _write(self, hi: float) -> None:
+        self._hi = hi
+        for part in writers.PARTS + series.PARTS:
             try:
                 part(self)
             except Exception:  # keep the other parts; the file must still be finalised
-                log.exception("%s: could not write %s", self.path, part.__name__)
-
-    def summary_json(self) -> str:
-        """Episode result as indented JSON ('' before the end)."""
-        if self.result is None:
-            return ""
-        skip = {"completions", "assignments"}
-        doc = {f.name: getattr(self.result, f.name) for f in fields(self.result) if f.name not in skip}
-        return json.dumps(doc, indent=1, sort_keys=True)
+                log.exception("%s: could not write %s", self.name, part.__name__)
+        self.styled = True
+        self._lo = hi

@@ -6,10 +6,33 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
+from typing import TYPE_CHECKING, Any
+
 from mrta.config import Config
-from mrta.experiment.protocol import cells
+from mrta.experiment.protocol import Cell, LearnedFactors, cells
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mrta.recording.recorder import RerunRecorder
 
 log = logging.getLogger(__name__)
+
+
+def episode_name(cfg: Config, cell: Cell, strategy: str, run: int) -> str:
+    """The recording's name in the viewer, e.g. ``policy_learner mu=3 poor=3 run 0 physics``."""
+    return f"{strategy} mu={cell.mu:g} poor={cell.n_poor} run {run} {cfg.backend}"
+
+
+def episode_recorder(cfg: Config, cell: Cell, strategy: str, run: int, backend: Any,
+                     learned: LearnedFactors, path: Path | None = None, spawn: int | None = None,
+                     connect: str | None = None) -> RerunRecorder:
+    """A recorder for evaluation run ``run`` of ``strategy`` in ``cell`` on ``backend``:
+    named, with the cell in its episode card and the robots' starting thetas."""
+    from mrta.recording.recorder import RerunRecorder
+
+    thetas0 = learned.team_view if strategy == "policy_learner" else None
+    return RerunRecorder(path, cfg, backend=backend, name=episode_name(cfg, cell, strategy, run),
+                         settings={"mu": f"{cell.mu:g}", "poor": cell.n_poor, "run": run},
+                         thetas0=thetas0, spawn=spawn, connect=connect)
 
 
 def record_runs(cfg: Config, out: Path, n: int, folder: Path | None = None) -> list[Path]:

@@ -1,18 +1,21 @@
-"""Bulk writers of a :class:`~mrta.recording.recorder.RerunRecorder`'s buffers.
+"""Bulk writers of the map: arena, walls/obstacles, robots, trails and task markers.
 
-Each part writes one aspect of the episode with a handful of ``send_columns`` calls; the
-recorder runs them in order and keeps going if one fails. Units: m, rad, s.
+Each writer sends one aspect of the buffered episode with a handful of ``send_columns``
+calls (whole arrays, no per-row Python loop over samples). Units: m, rad, s.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import pyarrow as pa
 import rerun as rr
 
 from mrta.recording import layout as L
+from mrta.recording.rows import send_rows, strips_array
 
 if TYPE_CHECKING:  # pragma: no cover
     from mrta.recording.recorder import RerunRecorder
@@ -20,190 +23,173 @@ if TYPE_CHECKING:  # pragma: no cover
 BODY_HALF = 0.1  # m, half height of a drawn robot body
 
 
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box (wall or obstacle): centre (x, y, z) and half sizes, m."""
+
+    center: tuple[float, float, float]
+    half: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """An upright cylinder (obstacle): centre (x, y, z), radius and height, m."""
+
+    center: tuple[float, float, float]
+    radius: float
+    height: float
+
+
+def wall_boxes(size: float, thickness: float = 0.2, height: float = 0.5) -> list[Box]:
+    """The four walls just outside the square [0, size]^2 (as the physics builds them)."""
+    c, t, h = size / 2.0, thickness, height / 2.0
+    return [Box((c, -t / 2, h), (c + t, t / 2, h)), Box((c, size + t / 2, h), (c + t, t / 2, h)),
+            Box((-t / 2, c, h), (t / 2, c, h)), Box((size + t / 2, c, h), (t / 2, c, h))]
+
+
+def write_shapes(rec: rr.RecordingStream, path: str, shapes: Sequence[Box | Cylinder],
+                 colour: tuple[int, int, int]) -> None:
+    """Static boxes and cylinders under ``path`` (``path/boxes``, ``path/cylinders``)."""
+    boxes = [s for s in shapes if isinstance(s, Box)]
+    cyls = [s for s in shapes if isinstance(s, Cylinder)]
+    if boxes:
+        rec.log(path + "/boxes", rr.Boxes3D(centers=[b.center for b in boxes],
+                                            half_sizes=[b.half for b in boxes], colors=[colour],
+                                            fill_mode="solid"), static=True)
+    if cyls:
+        rec.log(path + "/cylinders", rr.Cylinders3D(
+            centers=[c.center for c in cyls], radii=[c.radius for c in cyls],
+            lengths=[c.height for c in cyls], colors=[colour], fill_mode="solid"), static=True)
+
+
 def write_scene(r: RerunRecorder) -> None:
-    """Static arena outline, robot bodies (temporal only for their colour) and info."""
+    """Static arena outline, walls and obstacles; robot colours and labels (grey and
+    ``R2 FAILED`` from a robot's failure on, plus a red cross where it stopped)."""
     st = r.start
     assert st is not None
     s = float(st.arena_size)
-    outline = np.array([[0, 0, 0], [s, 0, 0], [s, s, 0], [0, s, 0], [0, 0, 0]], dtype=np.float64)
     rec = r.rec
-    rec.log(L.ARENA, rr.LineStrips3D([outline], colors=[(160, 160, 160)], radii=[0.05]), static=True)
     n = len(st.true_factors)
-    rad = float(st.robot_radius)
-    failed = {robot: t for t, robot, _, _ in r.failures}
-    for i in range(n):
-        col = L.robot_colour(i, n)
-        body = L.robot_path(i) + "/body"
-        rec.log(body, rr.Boxes3D(half_sizes=[[rad, 0.75 * rad, BODY_HALF]], colors=[col],
-                                 labels=[f"R{i}"], fill_mode="solid"), static=True)
-        rec.log(L.robot_path(i) + "/heading", rr.Arrows3D(vectors=[[1.5 * rad, 0, 0]],
-                                                          origins=[[0, 0, BODY_HALF]], colors=[col]),
+    size = L.marker_length(s, float(st.robot_radius))
+    cols = np.array([L.robot_colour(i, n) for i in range(n)], dtype=np.uint8)
+    names = L.robot_names(n)
+    if not r.styled:
+        outline = np.array([[0, 0, 0], [s, 0, 0], [s, s, 0], [0, s, 0], [0, 0, 0]], dtype=np.float64)
+        rec.log(L.ARENA, rr.LineStrips3D([outline], colors=[(150, 150, 150)], radii=[-1.0]),
                 static=True)
-        if i in failed:  # red marker on the robot from its failure on
-            rec.set_time(L.TIMELINE, duration=failed[i])
-            rec.log(L.robot_path(i) + "/failed", rr.Points3D([[0, 0, 3 * BODY_HALF]], radii=[rad],
-                                                             colors=[L.STATE_COLOURS["failed"]]))
-        rec.log(L.true_factor_path(i), rr.SeriesLines(colors=[col], names=[f"true f R{i}"],
-                                                      widths=[1.0]), static=True)
-        rec.log(L.theta_path(i), rr.SeriesLines(colors=[col], names=[f"theta R{i}"], widths=[2.5]),
-                static=True)
-        rec.log(L.queue_path(i), rr.SeriesLines(colors=[col], names=[f"queue R{i}"]), static=True)
-    info = (f"# mrta episode\n\nstrategy `{st.strategy}`, backend `{st.backend}`, seed "
-            f"{r.cfg.seed}, arena {s:g} m, comm range {st.comm_range} m, {len(st.tasks)} tasks\n\n"
-            "true factors: " + ", ".join(f"R{i} {f:.3f}" for i, f in enumerate(st.true_factors)))
-    rec.log(L.INFO, rr.TextDocument(info, media_type="text/markdown"), static=True)
-    if r.result is not None:
-        rec.log(L.INFO + "/result", rr.TextDocument(r.summary_json()), static=True)
+        if r.walls:
+            write_shapes(rec, L.WALLS, r.walls, (130, 130, 130))
+        if r.obstacles:
+            write_shapes(rec, L.OBSTACLES, r.obstacles, L.OBSTACLE_COLOUR)
+    times, col_rows, lab_rows = [0.0], [cols.copy()], [list(names)]
+    for t, robot, _, _ in sorted(r.failures):
+        c, lab = col_rows[-1].copy(), list(lab_rows[-1])
+        c[robot] = L.FAILED_ROBOT
+        lab[robot] = f"R{robot} FAILED"
+        times.append(t)
+        col_rows.append(c)
+        lab_rows.append(lab)
+    send_rows(r, L.ROBOTS, rr.Arrows3D, times, [n] * len(times), colors=np.concatenate(col_rows),
+              labels=[x for row in lab_rows for x in row])
+    if r.failures:
+        _write_failed_marks(r, 0.6 * size)
+
+
+def _write_failed_marks(r: RerunRecorder, size: float) -> None:
+    t_list, strips = [], []
+    for t, robot, _, _ in sorted(r.failures):
+        x, y, _ = r.pose_at(robot, t)
+        for a, b in (((-1, -1), (1, 1)), ((-1, 1), (1, -1))):
+            strips.append([[x + a[0] * size, y + a[1] * size, 0.3], [x + b[0] * size, y + b[1] * size, 0.3]])
+        t_list.append(t)
+    # latest-at: each row holds every cross drawn so far
+    rows = [np.asarray(strips[: 2 * (k + 1)], dtype=np.float64) for k in range(len(t_list))]
+    send_rows(r, L.FAILED, rr.LineStrips3D, t_list, [len(x) for x in rows],
+              strips=strips_array(np.concatenate(rows)))
 
 
 def write_poses(r: RerunRecorder) -> None:
-    """Robot transforms (one row per on_poses sample) and per-sample trace segments."""
-    if not r.poses:
+    """Robots as arrows (position and heading; one row per pose sample, all robots per
+    row) and the trail: segments between every ``trail_every``-th sample, shown for the
+    last ``L.TRAIL_S`` s."""
+    t, p = r.pose_samples()
+    if len(t) == 0:
         return
-    t = np.asarray(r.pose_t)
-    p = np.stack(r.poses)  # (rows, n, 3)
-    for i in range(p.shape[1]):
-        x, y, yaw = p[:, i, 0], p[:, i, 1], p[:, i, 2]
-        xyz = np.column_stack([x, y, np.full_like(x, BODY_HALF)])
-        quat = np.column_stack([np.zeros_like(x), np.zeros_like(x), np.sin(yaw / 2), np.cos(yaw / 2)])
-        r.rec.send_columns(L.robot_path(i), indexes=_tcol(t),
-                           columns=rr.Transform3D.columns(translation=xyz, quaternion=quat))
-        if len(t) > 1:
-            ground = xyz.copy()
-            ground[:, 2] = 0.02
-            segs = np.stack([ground[:-1], ground[1:]], axis=1)  # (rows-1, 2, 3)
-            r.rec.send_columns(L.trace_path(i), indexes=_tcol(t[1:]),
-                               columns=rr.LineStrips3D.columns(strips=segs).partition([1] * len(segs)))
-    for i in range(p.shape[1]):
-        col = L.robot_colour(i, p.shape[1])
-        r.rec.log(L.trace_path(i), rr.LineStrips3D.from_fields(colors=[col], radii=[0.04]), static=True)
+    m, n = p.shape[0], p.shape[1]
+    st = r.start
+    assert st is not None
+    size = L.marker_length(float(st.arena_size), float(st.robot_radius))
+    flat = p.reshape(-1, 3)
+    yaw = flat[:, 2]
+    vec = np.column_stack([size * np.cos(yaw), size * np.sin(yaw), np.zeros_like(yaw)])
+    origin = np.column_stack([flat[:, 0], flat[:, 1], np.full(len(flat), 0.2)]) - 0.5 * vec
+    send_rows(r, L.ROBOTS, rr.Arrows3D, t, [n] * m, origins=origin, vectors=vec)
+    k = r.trail_every
+    if m > k:
+        ground = p[::k, :, :].copy()
+        ground[:, :, 2] = 0.02
+        segs = np.stack([ground[:-1], ground[1:]], axis=2).reshape(-1, 2, 3)  # ((m'-1)*n, 2, 3)
+        cols = np.array([L.robot_colour(i, n) for i in range(n)], dtype=np.uint8)
+        send_rows(r, L.TRAILS, rr.LineStrips3D, t[::k][1:], [n] * (len(ground) - 1),
+                  strips=strips_array(segs), colors=np.tile(cols, (len(ground) - 1, 1)))
 
 
 def write_tasks(r: RerunRecorder) -> None:
-    """Task markers, one snapshot per event time (latest-at semantics).
-
-    ``/world/tasks/open``: announced (white) and assigned (yellow) tasks, labelled with the
-    winner (``T12 R3``); ``/world/tasks/done``: completed (green) and failed (red) tasks."""
+    """Task markers: open tasks (announced white, assigned grey with ``T12>R3``) as
+    snapshots at every change; completed tasks as one point each at their completion time
+    (the map shows the last ``L.DONE_S`` s); tasks nobody could take as persistent crosses."""
     st = r.start
     assert st is not None
-    if not r.task_events:
+    if not st.tasks:
         return
-    by_id = {t.task_id: t for t in st.tasks}
-    ids = sorted(by_id)
-    index = {k: j for j, k in enumerate(ids)}
-    xyz = np.array([[by_id[k].x, by_id[k].y, 0.05] for k in ids], dtype=np.float64).reshape(-1, 3)
-    state = np.full(len(ids), -1)
-    labels = [f"T{k}" for k in ids]
-    palette = np.array([L.STATE_COLOURS[s] for s in L.STATE_CODES], dtype=np.uint8)
-    o_t: list[float] = []
-    o_idx: list[np.ndarray] = []
-    o_state: list[np.ndarray] = []
-    o_lab: list[str] = []
-    d_t: list[float] = []
-    d_idx: list[np.ndarray] = []
-    d_state: list[np.ndarray] = []
-    ev = r.task_events
-    k = 0
-    while k < len(ev):
-        t0 = ev[k][0]
-        done_changed = False
-        while k < len(ev) and ev[k][0] == t0:
-            _, tid, code, robot = ev[k]
-            j = index[tid]
-            state[j] = code
-            done_changed |= code >= 2
-            if code == 1:
-                labels[j] = f"T{tid} R{robot}"
-            k += 1
-        vis = np.flatnonzero((state == 0) | (state == 1))
-        o_t.append(t0)
-        o_idx.append(vis)
-        o_state.append(state[vis])
-        o_lab.extend(labels[j] for j in vis)
-        if done_changed:
-            dvis = np.flatnonzero(state >= 2)
-            d_t.append(t0)
-            d_idx.append(dvis)
-            d_state.append(state[dvis])
-    oi = np.concatenate(o_idx)
-    r.rec.send_columns(L.TASKS + "/open", indexes=_tcol(o_t), columns=rr.Points3D.columns(
-        positions=xyz[oi], colors=palette[np.concatenate(o_state)], labels=o_lab
-    ).partition([len(x) for x in o_idx]))
-    r.rec.log(L.TASKS + "/open", rr.Points3D.from_fields(radii=[0.35], show_labels=False), static=True)
-    if d_t:
-        di = np.concatenate(d_idx)
-        r.rec.send_columns(L.TASKS + "/done", indexes=_tcol(d_t), columns=rr.Points3D.columns(
-            positions=xyz[di], colors=palette[np.concatenate(d_state)]
-        ).partition([len(x) for x in d_idx]))
-        r.rec.log(L.TASKS + "/done", rr.Points3D.from_fields(radii=[0.2]), static=True)
+    ids = np.array([t.task_id for t in st.tasks])
+    order = np.argsort(ids)
+    ids = ids[order]
+    xyz = np.array([[t.x, t.y, 0.05] for t in st.tasks], dtype=np.float64).reshape(-1, 3)[order]
+    big = 1e18
+    ev = np.asarray(r.task_events, dtype=np.float64).reshape(-1, 4)  # (t, task, code, robot)
+    j = np.searchsorted(ids, ev[:, 1].astype(np.int64))
+    code, order_ = ev[:, 2].astype(np.int64), np.arange(len(ev))
+    announced = np.full(len(ids), big)
+    np.minimum.at(announced, j[code == 0], ev[code == 0, 0])
+    assigned = np.full(len(ids), big)  # first award (grey from then on)
+    np.minimum.at(assigned, j[code == 1], ev[code == 1, 0])
+    last_award = np.full(len(ids), -1)
+    np.maximum.at(last_award, j[code == 1], order_[code == 1])
+    winner = np.where(last_award >= 0, ev[np.maximum(last_award, 0), 3], -1).astype(np.int64)
+    last_close = np.full(len(ids), -1)
+    np.maximum.at(last_close, j[code >= 2], order_[code >= 2])
+    closed = np.where(last_close > last_award, ev[np.maximum(last_close, 0), 0], big)
+    times = np.unique(np.concatenate([announced, assigned, closed]))
+    times = times[times < big]
+    if len(times) == 0:
+        return
+    vis = (times[:, None] >= announced[None, :]) & (times[:, None] < closed[None, :])
+    rows, cols = np.nonzero(vis)
+    is_assigned = times[rows] >= assigned[cols]
+    # labels: 2j "T12" (announced), 2j+1 "T12>R3" (assigned; the last winner)
+    which = 2 * cols + is_assigned
+    names = pa.array([x for k, w in zip(ids, winner) for x in (f"T{k}", f"T{k}>R{w}")],
+                     type=pa.utf8())
+    palette = np.array([L.STATE_COLOURS["announced"], L.STATE_COLOURS["assigned"]], dtype=np.uint8)
+    send_rows(r, L.TASKS_OPEN, rr.Points3D, times, vis.sum(axis=1), positions=xyz[cols],
+              colors=palette[is_assigned.astype(np.int64)], labels=names.take(pa.array(which)))
+    done = [(t, tid) for t, tid, code, _ in r.task_events if code == 2]
+    if done:
+        dj = np.searchsorted(ids, [d[1] for d in done])
+        send_rows(r, L.TASKS_DONE, rr.Points3D, [d[0] for d in done], [1] * len(done),
+                  positions=xyz[dj])
+    failed = [(t, tid) for t, tid, code, _ in r.task_events if code == 3]
+    if failed:
+        fj = np.searchsorted(ids, [f[1] for f in failed])
+        d = 0.4
+        segs = np.array([[[x - d, y - d, 0.05], [x + d, y + d, 0.05]] for x, y, _ in xyz[fj]]
+                        + [[[x - d, y + d, 0.05], [x + d, y - d, 0.05]] for x, y, _ in xyz[fj]])
+        k = len(fj)
+        rows_idx = [np.r_[0:j + 1, k:k + j + 1] for j in range(k)]  # every cross so far
+        send_rows(r, L.TASKS_FAILED, rr.LineStrips3D, [f[0] for f in failed],
+                  [len(i) for i in rows_idx],
+                  strips=strips_array(np.concatenate([segs[i] for i in rows_idx])))
 
 
-def write_events(r: RerunRecorder) -> None:
-    """TextLog of auctions, completions and failures, in time order."""
-    rows: list[tuple[float, int, str, str]] = []  # (t, order, level, text)
-    for a in r.auctions:
-        win = "nobody (task failed)" if a.winner is None else f"R{a.winner}"
-        re = " re-auction" if a.reauction else ""
-        rows.append((a.time, len(rows), "INFO" if a.winner is not None else "WARN",
-                     f"auction{re} T{a.task.task_id} at ({a.task.x:.1f}, {a.task.y:.1f}) m by R{a.auctioneer}"
-                     f" | in range {list(a.bidders)} | raw s {_fmt_bids(a.raw_bids)}"
-                     f" | adjusted s {_fmt_bids(a.adjusted_bids)} | winner {win}"))
-    for c in r.completions:
-        rows.append((c.time, len(rows), "DEBUG",
-                     f"T{c.task_id} done by R{c.robot}: actual {c.actual:.1f} s, bid {c.raw_bid:.1f} s,"
-                     f" ratio {c.ratio:.3f}"))
-    for t, robot, reason, tasks in r.failures:
-        rows.append((t, len(rows), "ERROR", f"R{robot} failed ({reason}); re-auction {list(tasks)}"))
-    if r.result is None:
-        rows.append((r.last_time, len(rows), "ERROR", "episode interrupted: recording ends here"))
-    else:
-        res = r.result
-        rows.append((res.sim_time, len(rows), "INFO",
-                     f"episode end: score {res.score:.5f}, cost {res.total_cost:.1f} s, "
-                     f"{res.tasks_completed}/{res.tasks_total} tasks, thetas "
-                     + ", ".join(f"{x:.3f}" for x in res.thetas)))
-    rows.sort(key=lambda x: (x[0], x[1]))
-    r.rec.send_columns(L.EVENTS, indexes=_tcol([x[0] for x in rows]), columns=rr.TextLog.columns(
-        text=[x[3] for x in rows], level=[x[2] for x in rows]))
-
-
-def _scalars(r: RerunRecorder, path: str, t: list[float], v: list[float]) -> None:
-    if t:
-        r.rec.send_columns(path, indexes=_tcol(t), columns=rr.Scalars.columns(
-            scalars=np.asarray(v, dtype=np.float64)))
-
-
-def write_metrics(r: RerunRecorder) -> None:
-    """theta and true factor per robot, queue lengths, team cost/reward and score."""
-    st = r.start
-    assert st is not None
-    end = r.last_time
-    for i, f in enumerate(st.true_factors):
-        _scalars(r, L.true_factor_path(i), [0.0, end], [float(f), float(f)])
-        ts, vs = (list(x) for x in r.theta.get(i, ([], [])))
-        if r.result is not None:  # final value = the episode's result
-            ts.append(r.result.sim_time)
-            vs.append(float(r.result.thetas[i]))
-        _scalars(r, L.theta_path(i), ts, vs)
-        qt, qv = r.queue.get(i, ([], []))
-        _scalars(r, L.queue_path(i), qt, qv)
-    sc = list(r.score)
-    if r.result is not None:
-        sc.append((r.result.sim_time, r.result.total_cost, r.result.total_reward))
-    if sc:
-        t = [x[0] for x in sc]
-        _scalars(r, L.TEAM_COST, t, [x[1] for x in sc])
-        _scalars(r, L.TEAM_REWARD, t, [x[2] for x in sc])
-        _scalars(r, L.TEAM_SCORE, t, [x[2] / x[1] if x[1] > 0 else 0.0 for x in sc])
-
-
-def _tcol(times: list[float] | np.ndarray) -> list[rr.TimeColumn]:
-    return [rr.TimeColumn(L.TIMELINE, duration=np.asarray(times, dtype=np.float64))]
-
-
-def _fmt_bids(bids: dict[int, float]) -> str:
-    return "{" + ", ".join(f"R{k}: {b:.1f}" for k, b in sorted(bids.items())) + "}"
-
-
-PARTS: tuple[Callable[[RerunRecorder], None], ...] = (
-    write_scene, write_poses, write_tasks, write_events, write_metrics)
+PARTS: tuple[Callable[[RerunRecorder], None], ...] = (write_scene, write_poses, write_tasks)

@@ -336,6 +336,18 @@ class PhysicsBackend:
     def positions(self) -> np.ndarray:
         return self.poses()[:, :2]
 
+    def speed_samples(self) -> np.ndarray:
+        """(n_robots, 3) forward speeds now, m/s: commanded (wheel commands), wheels
+        (measured joint velocities) and body (base velocity along the heading)."""
+        assert self.model is not None or not self._bots
+        out = np.zeros((len(self._bots), 3))
+        for i, bot in enumerate(self._bots):
+            r = self.model.geometry.wheel_radius if self.model is not None else 0.0
+            out[i, 0] = 0.5 * r * (bot.last[0] + bot.last[1])
+            out[i, 1:] = diffbot.forward_speeds(self._cid, bot.body, self._joints, r,
+                                                self._pose(i)[2])
+        return out
+
     def nominal_remaining(self, robot: int) -> float:
         bot = self._bots[robot]
         if not bot.queue:

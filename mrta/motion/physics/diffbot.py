@@ -107,3 +107,13 @@ def drive(cid: int, body: int, joints: list[int], speeds: list[float], forces: l
     """Command both wheels at once: target speeds rad/s with torque limits N m."""
     p.setJointMotorControlArray(body, joints, _VELOCITY, targetVelocities=speeds, forces=forces,
                                 physicsClientId=cid)
+
+
+def forward_speeds(cid: int, body: int, joints: list[int], wheel_radius: float,
+                   yaw: float) -> tuple[float, float]:
+    """Measured forward speed of a robot, m/s: from its wheel joints' velocities
+    (rim speed, what the motors turn) and from its base velocity along the heading
+    (what the ground lets it do; less than the wheels' when they slip)."""
+    (_, wl, _, _), (_, wr, _, _) = p.getJointStates(body, joints, physicsClientId=cid)
+    (vx, vy, _), _ = p.getBaseVelocity(body, physicsClientId=cid)
+    return 0.5 * wheel_radius * (wl + wr), vx * math.cos(yaw) + vy * math.sin(yaw)

@@ -1,0 +1,55 @@
+"""Sending the default blueprint of an episode recording, built once per layout.
+
+Building a blueprint logs dozens of small entities (~2-8 ms, a large part of a recorded
+kinematic episode). The chunks of each layout are therefore built once per process and
+re-sent to every recording with the same layout (~0.6 ms). This uses the blueprint
+plumbing of the pinned rerun-sdk 0.41 (``bindings.new_blueprint`` / ``send_blueprint``);
+if that ever fails, the blueprint is sent the documented way.
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import rerun as rr
+from rerun import bindings
+
+from mrta.recording import layout as L
+
+log = logging.getLogger(__name__)
+
+_CHUNKS: dict[tuple[str, L.LayoutSpec], list[Any]] = {}
+
+
+def _chunks(application_id: str, spec: L.LayoutSpec) -> list[Any]:
+    key = (application_id, spec)
+    if key not in _CHUNKS:
+        from rerun.blueprint.api import create_in_memory_blueprint
+        from rerun.chunk import RrdReader
+
+        mem = create_in_memory_blueprint(application_id=application_id,
+                                         blueprint=L.episode_blueprint(spec))
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "layout.rbl"
+            path.write_bytes(mem.storage.concat_as_bytes())
+            reader = RrdReader(str(path))
+            _CHUNKS[key] = list(reader.stream(store=reader.blueprints()[0]).to_chunks())
+    return _CHUNKS[key]
+
+
+def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
+    """Send the layout of ``spec`` as the default (and active) blueprint of ``rec``."""
+    app = rec.get_application_id() or "mrta"
+    try:
+        stream = rr.RecordingStream._from_native(bindings.new_blueprint(
+            application_id=app, make_default=False, make_thread_default=False,
+            default_enabled=True))
+        stream.send_chunks(_chunks(app, spec))
+        bindings.send_blueprint(stream.memory_recording().storage, True, True,
+                                recording=rec.to_native())
+    except Exception:  # pragma: no cover - only if the SDK internals change
+        log.debug("cached blueprint failed; sending it the slow way", exc_info=True)
+        rec.send_blueprint(L.episode_blueprint(spec), make_active=True, make_default=True)

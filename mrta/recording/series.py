@@ -1,0 +1,153 @@
+"""Bulk writers of the plots, the auction log and the episode card of a recording.
+
+One entity per quantity with one series per robot (``Scalars`` rows of n values), styled
+once; times in s, costs in s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+import rerun as rr
+
+from mrta.recording import layout as L
+from mrta.recording.rows import send_rows
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mrta.recording.recorder import RerunRecorder
+
+def _held(n: int, start: np.ndarray, updates: list[tuple[float, int, float]],
+          end: float) -> tuple[np.ndarray, np.ndarray]:
+    """Rows (times (m,), values (m, n)) holding every robot's latest value: a row at 0,
+    one per distinct update time (s), one at ``end`` when later."""
+    u = np.asarray(updates, dtype=np.float64).reshape(-1, 3)
+    times = np.unique(np.concatenate([[0.0], u[:, 0], [max(end, 0.0)]]))
+    row = np.searchsorted(times, u[:, 0])
+    m = len(times)
+    last = np.full((m, n), -1, dtype=np.int64)  # index of the latest update per cell
+    np.maximum.at(last, (row, u[:, 1].astype(np.int64)), np.arange(len(u)))  # later wins
+    last = np.maximum.accumulate(last, axis=0)
+    vals = np.where(last >= 0, u[np.maximum(last, 0), 2] if len(u) else 0.0,
+                    np.asarray(start, dtype=np.float64)[None, :])
+    return times, vals
+
+
+def _send(r: RerunRecorder, path: str, times: np.ndarray, values: np.ndarray) -> None:
+    send_rows(r, path, rr.Scalars, times, [values.shape[1]] * len(times),
+              scalars=values.reshape(-1))
+
+
+def write_metrics(r: RerunRecorder) -> None:
+    """theta (from t = 0) and true factor (dots) per robot, queue lengths (steps), team
+    cost, reward and score."""
+    st = r.start
+    assert st is not None
+    n = len(st.true_factors)
+    names = L.robot_names(n)
+    end = r.last_time if r.final else 0.0
+    theta0 = r.thetas0 if r.thetas0 is not None else np.ones(n)
+    thetas = list(r.theta)
+    if r.result is not None:
+        thetas += [(r.result.sim_time, i, float(x)) for i, x in enumerate(r.result.thetas)]
+    t, v = _held(n, theta0, thetas, end)
+    _send(r, L.THETA, t, v)
+    if r.final:  # dots of the true factor over the whole episode
+        k = 40
+        tf = np.linspace(0.0, max(end, 1.0), k)
+        _send(r, L.TRUE_FACTOR, tf, np.tile(np.asarray(st.true_factors, dtype=np.float64), (k, 1)))
+    t, v = _held(n, np.zeros(n), r.queue, end)
+    _send(r, L.QUEUE, t, v)
+    sc = list(r.score)
+    if r.result is not None:
+        sc.append((r.result.sim_time, r.result.total_cost, r.result.total_reward))
+    if sc:
+        a = np.asarray(sc, dtype=np.float64)
+        score = np.where(a[:, 1] > 0, a[:, 2] / np.maximum(a[:, 1], 1e-12), 0.0)
+        for path, vals in ((L.TEAM_COST, a[:, 1]), (L.TEAM_REWARD, a[:, 2]), (L.TEAM_SCORE, score)):
+            send_rows(r, path, rr.Scalars, a[:, 0], scalars=vals)
+
+
+def write_speeds(r: RerunRecorder) -> None:
+    """Physics: commanded, wheel and body forward speed per robot (m/s)."""
+    if not r.speed_t:
+        return
+    t = np.asarray(r.speed_t)
+    s = np.stack(r.speeds)  # (m, n, 3)
+    for i in range(s.shape[1]):
+        path = L.speed_path(i)
+        send_rows(r, path, rr.Scalars, t, [3] * len(t), scalars=s[:, i, :].reshape(-1))
+
+
+def write_events(r: RerunRecorder) -> None:
+    """TextLog: awards (winner first), completions, failures, the end; time order."""
+    rows: list[tuple[float, int, str, str]] = []  # (t, order, level, text)
+    for a in r.auctions:
+        re = "re-auction " if a.reauction else ""
+        if a.winner is None:
+            rows.append((a.time, len(rows), "WARN", f"{re}T{a.task.task_id}: no robot in range, task lost"))
+            continue
+        others = sorted((b, k) for k, b in a.adjusted_bids.items() if k != a.winner)
+        runner = f", next R{others[0][1]} {others[0][0]:.0f} s" if others else ", sole bidder"
+        rows.append((a.time, len(rows), "INFO",
+                     f"{re}T{a.task.task_id} -> R{a.winner}: {a.adjusted_bids[a.winner]:.0f} s "
+                     f"(raw {a.raw_bids[a.winner]:.0f} s{runner}; {len(a.bidders)} bids, by R{a.auctioneer})"))
+    for c in r.completions:
+        rows.append((c.time, len(rows), "INFO",
+                     f"T{c.task_id} done by R{c.robot}: {c.actual:.0f} s, bid {c.raw_bid:.0f} s "
+                     f"(x{c.ratio:.2f})"))
+    for t, robot, reason, tasks in r.failures:
+        lost = ", ".join(f"T{k}" for k in tasks) or "none"
+        rows.append((t, len(rows), "ERROR", f"R{robot} FAILED ({reason}); re-auction {lost}"))
+    if not r.final:
+        pass
+    elif r.result is None:
+        rows.append((r.last_time, len(rows), "ERROR", "episode interrupted: recording ends here"))
+    else:
+        res = r.result
+        rows.append((res.sim_time, len(rows), "INFO",
+                     f"episode end: score {res.score:.5f}, {res.tasks_completed}/{res.tasks_total} tasks"))
+    rows.sort(key=lambda x: (x[0], x[1]))
+    send_rows(r, L.EVENTS, rr.TextLog, [x[0] for x in rows], text=[x[3] for x in rows],
+              level=[x[2] for x in rows])
+
+
+def episode_markdown(r: RerunRecorder) -> str:
+    """The episode card: identity, settings and (once ended) the result."""
+    st = r.start
+    assert st is not None
+    n = len(st.true_factors)
+    lines = [f"### {r.name}", "",
+             f"**{st.strategy}** on **{st.backend}**, seed {r.cfg.seed}"
+             + "".join(f", {k} {v}" for k, v in r.settings.items()), "",
+             f"{n} robots, {len(st.tasks)} tasks, arena {st.arena_size:g} m, comm range "
+             f"{'unlimited' if st.comm_range is None else f'{st.comm_range:g} m'}; robots drawn "
+             f"enlarged, trails {L.TRAIL_S:.0f} s, done tasks {L.DONE_S:.0f} s", ""]
+    th0 = r.thetas0 if r.thetas0 is not None else np.ones(n)
+    lines += ["| | " + " | ".join(L.robot_names(n)) + " |", "|---" * (n + 1) + "|",
+              "| true f | " + " | ".join(f"{f:.2f}" for f in st.true_factors) + " |",
+              "| theta start | " + " | ".join(f"{x:.2f}" for x in th0) + " |"]
+    res = r.result
+    if res is not None:
+        lines += ["| theta end | " + " | ".join(f"{x:.2f}" for x in res.thetas) + " |",
+                  "| tasks done | " + " | ".join(str(k) for k in res.robot_tasks) + " |", "",
+                  f"**score {res.score:.5f}** = reward {res.total_reward:.0f} / cost "
+                  f"{res.total_cost:.0f} s; {res.tasks_completed}/{res.tasks_total} tasks, "
+                  f"{res.tasks_failed} failed, {res.robot_failures} robot failures, "
+                  f"{res.reauctions} re-auctions, {res.sim_time:.0f} s simulated"]
+    else:
+        lines += ["", "*episode under way or interrupted*"]
+    return "\n".join(lines)
+
+
+def write_episode(r: RerunRecorder) -> None:
+    if r.styled and not r.final:
+        return
+    r.rec.log(L.EPISODE, rr.TextDocument(episode_markdown(r), media_type="text/markdown"),
+              static=True)
+
+
+
+PARTS: tuple[Callable[[RerunRecorder], None], ...] = (
+    write_metrics, write_speeds, write_events, write_episode)
