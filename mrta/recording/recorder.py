@@ -35,7 +35,7 @@ from mrta.recording.blueprints import cached_blueprint
 from mrta.recording.writers import Box, Cylinder
 
 if TYPE_CHECKING:  # pragma: no cover
-    from mrta.episode import EpisodeResult
+    from mrta.records import EpisodeResult
 
 log = logging.getLogger(__name__)
 
