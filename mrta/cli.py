@@ -85,6 +85,10 @@ def cmd_run(args: argparse.Namespace) -> int:
         from mrta.recording import record_runs
 
         record_runs(cfg, out, args.record, Path(args.recordings) if args.recordings else None)
+    if args.record_summary:
+        from mrta.recording import record_summary
+
+        log.info("wrote %s", record_summary(cfg, out, Path(args.record_summary)))
     log.info("results in %s", out)
     for g in summary["groups"]:
         log.info("mu=%g poor=%d %-15s score %.5f +/- %.5f", g["mu"], g["n_poor"], g["strategy"],
@@ -99,7 +103,8 @@ def cmd_episode(args: argparse.Namespace) -> int:
     doc = episode_json(cfg, args.mu, args.poor, args.strategy, run=args.run,
                        learned_path=Path(args.learned) if args.learned else None,
                        learn_backend=args.learn_backend,
-                       record=Path(args.record) if args.record else None)
+                       record=Path(args.record) if args.record else None,
+                       spawn=args.spawn, connect=args.connect)
     sys.stdout.write(json.dumps(doc, sort_keys=True) + "\n")
     return 0
 
@@ -213,6 +218,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--record", type=int, default=0, metavar="N",
                     help="save the first N evaluation runs of each cell and strategy as .rrd")
     sp.add_argument("--recordings", help="folder for --record (default recordings/<config name>/)")
+    sp.add_argument("--record-summary", metavar="PATH.rrd",
+                    help="save a sweep recording: every cell's learning curves and every run's score")
     sp.add_argument("--no-progress", action="store_true", help="log lines instead of a bar")
     sp.set_defaults(func=cmd_run)
 
@@ -227,6 +234,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--learn-backend", choices=BACKENDS,
                     help="backend of the learning phase (default: the episode's)")
     sp.add_argument("--record", metavar="PATH.rrd", help="save a Rerun recording")
+    sp.add_argument("--spawn", type=int, nargs="?", const=9876, metavar="PORT",
+                    help="open a Rerun viewer (on PORT, default 9876) and stream the episode live")
+    sp.add_argument("--connect", metavar="ADDR",
+                    help="stream the episode to a running viewer: HOST:PORT, PORT or "
+                         "rerun+http://HOST:PORT/proxy")
     sp.set_defaults(func=cmd_episode)
 
     sp = sub.add_parser("learn-curve", help="Fig. 4a: theta against evaluations")

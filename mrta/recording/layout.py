@@ -43,8 +43,8 @@ DONE_S = 60.0
 #: task state -> RGBA colour: achromatic, so that no state looks like a robot (robots get hues)
 STATE_COLOURS: dict[str, tuple[int, int, int, int]] = {
     "announced": (255, 255, 255, 255),
-    "assigned": (150, 150, 150, 255),
-    "completed": (95, 95, 95, 255),
+    "assigned": (170, 170, 170, 255),
+    "completed": (90, 90, 90, 255),
     "failed": (255, 255, 255, 255),
 }
 FAILED_ROBOT = (110, 110, 110)  # body colour of a failed robot
@@ -65,7 +65,7 @@ def robot_colour(i: int, n: int) -> tuple[int, int, int]:
 def marker_length(arena: float, radius: float = 0.2) -> float:
     """Length (m) of the arrow drawn for a robot: its diameter, enlarged to stay visible
     in a big arena (the episode card says so)."""
-    return max(2.0 * radius, arena / 28.0)
+    return max(2.0 * radius, arena / 18.0)
 
 
 def robot_names(n: int) -> list[str]:
@@ -118,16 +118,16 @@ def _lines(n: int, width: float = 2.0, step: bool = False, **kw: Any) -> rr.Seri
 def arena_view(s: float) -> rrb.Spatial3DView:
     """Top-down camera framing the ``s``-metre arena; trails and completed tasks limited to
     the recent past so the map stays readable."""
-    eye = rrb.EyeControls3D(position=(s / 2, s / 2, 1.2 * s), look_target=(s / 2, s / 2, 0),
+    eye = rrb.EyeControls3D(position=(s / 2, s / 2, 1.08 * s), look_target=(s / 2, s / 2, 0),
                             eye_up=(0, 1, 0))
     size = marker_length(s)
     styles: dict[Any, Any] = {
         TRAILS: [_recent(TRAIL_S), rr.LineStrips3D.from_fields(radii=[-1.2])],
-        ROBOTS: rr.Arrows3D.from_fields(radii=[0.12 * size], show_labels=True),
+        ROBOTS: rr.Arrows3D.from_fields(radii=[0.16 * size], show_labels=True),
         FAILED: rr.LineStrips3D.from_fields(colors=[(255, 60, 60)], radii=[-3.0]),
-        TASKS_OPEN: rr.Points3D.from_fields(radii=[-3.5], show_labels=True),
+        TASKS_OPEN: rr.Points3D.from_fields(radii=[-4.5], show_labels=True),
         TASKS_DONE: [_recent(DONE_S), rr.Points3D.from_fields(
-            radii=[-2.0], colors=[STATE_COLOURS["completed"]])],
+            radii=[-3.0], colors=[STATE_COLOURS["completed"]])],
         TASKS_FAILED: rr.LineStrips3D.from_fields(colors=[STATE_COLOURS["failed"]], radii=[-1.5]),
     }
     return rrb.Spatial3DView(name="Arena (top view)", origin="/world", eye_controls=eye,
@@ -135,8 +135,10 @@ def arena_view(s: float) -> rrb.Spatial3DView:
 
 
 def episode_blueprint(spec: LayoutSpec) -> rrb.Blueprint:
-    """Map and auction log (left); episode card, theta, queues and the score (right);
-    on physics also commanded vs measured speed per robot. Plots span the whole episode."""
+    """Map over the episode card and the auction log (left); theta, queues, score, cost
+    and reward over the whole episode (right); on physics also commanded vs measured
+    speed per robot over the last 120 s."""
+    n = spec.n_robots
     log_view = rrb.TextLogView(
         name="Auctions and events", origin=EVENTS,
         columns=rrb.TextLogColumns(
@@ -144,21 +146,12 @@ def episode_blueprint(spec: LayoutSpec) -> rrb.Blueprint:
             text_log_columns=[rrb.components.TextLogColumn("LogLevel"),
                               rrb.components.TextLogColumn("Body"),
                               rrb.components.TextLogColumn("EntityPath", visible=False)]))
-    left: list[rrb.Container | rrb.View] = [arena_view(spec.arena_size)]
-    shares = [5.0]
-    n = spec.n_robots
-    if spec.speeds:
-        left.append(rrb.Grid(*[_plot(
-            f"R{i} speed (m/s)", speed_path(i), legend=i == 0, recent=120.0,
-            styles={speed_path(i): rr.SeriesLines(
-                colors=[(160, 160, 160), robot_colour(i, n), (255, 255, 255)],
-                names=["commanded", "wheels", "body"], widths=[3.0, 1.5, 1.0])})
-            for i in range(n)], grid_columns=3))
-        shares.append(2.5)
-    left.append(log_view)
-    shares.append(2.0)
-    right = rrb.Vertical(
-        rrb.TextDocumentView(name="Episode", origin=EPISODE),
+    left = rrb.Vertical(
+        arena_view(spec.arena_size),
+        rrb.Horizontal(rrb.TextDocumentView(name="Episode", origin=EPISODE), log_view,
+                       column_shares=[2, 3]),
+        row_shares=[3, 1.5])
+    plots: list[rrb.Container | rrb.View] = [
         _plot("theta (lines) vs true factor (dots)", "/metrics", contents=[THETA, TRUE_FACTOR],
               styles={THETA: _lines(n, 2.5, step=True), TRUE_FACTOR: rr.SeriesPoints(
                   colors=[robot_colour(i, n) for i in range(n)],
@@ -166,16 +159,24 @@ def episode_blueprint(spec: LayoutSpec) -> rrb.Blueprint:
                   marker_sizes=[2.5] * n)}),
         _plot("Queue length (tasks)", QUEUE, legend=True, styles={QUEUE: _lines(n, step=True)}),
         _plot("Score = reward / cost", TEAM_SCORE,
-              styles={TEAM_SCORE: rr.SeriesLines(colors=[(240, 240, 240)], widths=[2.0])}),
-        rrb.Horizontal(
-            _plot("Team cost (s)", TEAM_COST,
-                  styles={TEAM_COST: rr.SeriesLines(colors=[(230, 150, 60)], widths=[2.0])}),
-            _plot("Team reward", TEAM_REWARD,
-                  styles={TEAM_REWARD: rr.SeriesLines(colors=[(120, 190, 250)], widths=[2.0])})),
-        row_shares=[2.2, 3, 2, 2, 1.8],
-    )
+              styles={TEAM_SCORE: rr.SeriesLines(colors=[(240, 240, 240)], widths=[2.0])})]
+    shares = [3.0, 2.5, 2.0]
+    if spec.speeds:
+        plots.append(rrb.Grid(*[_plot(
+            f"R{i} speed (m/s)", speed_path(i), legend=i == 0, recent=120.0,
+            styles={speed_path(i): rr.SeriesLines(
+                colors=[(150, 150, 150), robot_colour(i, n), (255, 255, 255)],
+                names=["commanded", "wheels", "body"], widths=[3.5, 2.0, 1.0])})
+            for i in range(n)], grid_columns=3))
+        shares.append(3.5)
+    plots.append(rrb.Horizontal(
+        _plot("Team cost (s)", TEAM_COST,
+              styles={TEAM_COST: rr.SeriesLines(colors=[(230, 150, 60)], widths=[2.0])}),
+        _plot("Team reward", TEAM_REWARD,
+              styles={TEAM_REWARD: rr.SeriesLines(colors=[(120, 190, 250)], widths=[2.0])})))
+    shares.append(2.0)
     return rrb.Blueprint(
-        rrb.Horizontal(rrb.Vertical(*left, row_shares=shares), right, column_shares=[3, 2]),
+        rrb.Horizontal(left, rrb.Vertical(*plots, row_shares=shares), column_shares=[1.1, 1]),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         rrb.TimePanel(state="collapsed", timeline=TIMELINE, playback_speed=spec.playback_speed),

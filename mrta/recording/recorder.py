@@ -91,10 +91,14 @@ class RerunRecorder(EpisodeObserver):
         self.live = spawn is not None or connect is not None
         rid = recording_id or str(uuid.uuid5(uuid.NAMESPACE_URL,
                                              f"{application_id}/{cfg.seed}/{self.name}"))
-        self.rec = rr.RecordingStream(application_id, recording_id=rid)
+        if spawn is not None and not 1 <= spawn <= 65535:
+            raise MrtaError(f"--spawn: expected a port 1..65535, got {spawn}")
+        connect_url = grpc_url(connect) if connect is not None else None
+        # no wall-clock start time property: equal inputs give equal files
+        self.rec = rr.RecordingStream(application_id, recording_id=rid, send_properties=False)
         self.rec.set_log_time_enabled(False)
         self.rec.set_log_tick_enabled(False)
-        self._open_sinks(spawn, connect)
+        self._open_sinks(spawn, connect_url)
         self.rec.send_recording_name(self.name)
         self._closed = False
         self._final = False
@@ -135,7 +139,7 @@ class RerunRecorder(EpisodeObserver):
                 rr.spawn(port=spawn, connect=False, recording=self.rec)
                 sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{spawn}/proxy"))
             if connect is not None:
-                sinks.append(rr.GrpcSink(grpc_url(connect)))
+                sinks.append(rr.GrpcSink(connect))
             if not sinks:
                 raise MrtaError("recording: give a file, spawn or connect")
             self.rec.set_sinks(*sinks)

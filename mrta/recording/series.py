@@ -118,26 +118,26 @@ def episode_markdown(r: RerunRecorder) -> str:
     st = r.start
     assert st is not None
     n = len(st.true_factors)
-    lines = [f"### {r.name}", "",
-             f"**{st.strategy}** on **{st.backend}**, seed {r.cfg.seed}"
-             + "".join(f", {k} {v}" for k, v in r.settings.items()), "",
-             f"{n} robots, {len(st.tasks)} tasks, arena {st.arena_size:g} m, comm range "
-             f"{'unlimited' if st.comm_range is None else f'{st.comm_range:g} m'}; robots drawn "
-             f"enlarged, trails {L.TRAIL_S:.0f} s, done tasks {L.DONE_S:.0f} s", ""]
+    comm = "unlimited" if st.comm_range is None else f"{st.comm_range:g} m"
+    extra = "".join(f" · {k} {v}" for k, v in r.settings.items())
+    lines = [f"**{r.name}**", "",
+             f"seed {r.cfg.seed}{extra} · {n} robots · {len(st.tasks)} tasks · arena "
+             f"{st.arena_size:g} m · comm {comm}", ""]
     th0 = r.thetas0 if r.thetas0 is not None else np.ones(n)
     lines += ["| | " + " | ".join(L.robot_names(n)) + " |", "|---" * (n + 1) + "|",
               "| true f | " + " | ".join(f"{f:.2f}" for f in st.true_factors) + " |",
-              "| theta start | " + " | ".join(f"{x:.2f}" for x in th0) + " |"]
+              "| theta 0 | " + " | ".join(f"{x:.2f}" for x in th0) + " |"]
     res = r.result
     if res is not None:
         lines += ["| theta end | " + " | ".join(f"{x:.2f}" for x in res.thetas) + " |",
-                  "| tasks done | " + " | ".join(str(k) for k in res.robot_tasks) + " |", "",
-                  f"**score {res.score:.5f}** = reward {res.total_reward:.0f} / cost "
-                  f"{res.total_cost:.0f} s; {res.tasks_completed}/{res.tasks_total} tasks, "
-                  f"{res.tasks_failed} failed, {res.robot_failures} robot failures, "
-                  f"{res.reauctions} re-auctions, {res.sim_time:.0f} s simulated"]
+                  "| tasks | " + " | ".join(str(k) for k in res.robot_tasks) + " |", "",
+                  f"**score {res.score:.5f}** = {res.total_reward:.0f} / {res.total_cost:.0f} s · "
+                  f"{res.tasks_completed}/{res.tasks_total} done · {res.tasks_failed} lost · "
+                  f"{res.robot_failures} robot failures · {res.sim_time:.0f} s"]
     else:
         lines += ["", "*episode under way or interrupted*"]
+    lines += ["", f"*map: robots drawn enlarged, trails {L.TRAIL_S:.0f} s, done tasks "
+              f"{L.DONE_S:.0f} s*"]
     return "\n".join(lines)
 
 

@@ -46,32 +46,34 @@ def rerun_cli() -> str:
     return found
 
 
-def read_rrd(path: Path) -> dict[str, dict[str, Any]]:
+def read_rrd(path: Path, blueprint: bool = False) -> dict[str, dict[str, Any]]:
     """entity path -> {"rows": temporal rows, "static": bool, "columns": {name: [values]},
-    "time": [sim_time s]} (temporal rows sorted by time)."""
+    "time": [sim_time s], "static_columns": {...}} (temporal rows sorted by time; a column
+    missing from a chunk reads None). ``blueprint``: read the blueprint store instead."""
     from rerun.chunk import RrdReader
 
-    acc: dict[str, dict[str, Any]] = defaultdict(lambda: {"rows": 0, "static": False, "cols": defaultdict(list)})
-    for chunk in RrdReader(path).stream():
+    reader = RrdReader(path)
+    store = reader.blueprints()[0] if blueprint else reader.recordings()[0]
+    acc: dict[str, dict[str, Any]] = defaultdict(lambda: {"rows": [], "static": False})
+    for chunk in reader.stream(store=store).to_chunks():
         e = acc[chunk.entity_path]
         batch = chunk.to_record_batch()
-        rb = {name: (col.cast(pa.int64()) if name == "sim_time" else col).to_pylist()
-              for name, col in zip(batch.schema.names, batch.columns, strict=True) if name != "rerun.controls.RowId"}
+        rb = {name: (col.cast(pa.int64()) if pa.types.is_temporal(col.type) else col).to_pylist()
+              for name, col in zip(batch.schema.names, batch.columns, strict=True)
+              if name != "rerun.controls.RowId"}
         if chunk.is_static:
             e["static"] = True
             for k, v in rb.items():
                 e.setdefault("static_cols", {})[k] = v
             continue
-        e["rows"] += chunk.num_rows
-        for k, v in rb.items():
-            e["cols"][k].extend(v)
+        e["rows"] += [dict(zip(rb, vals)) for vals in zip(*rb.values())]
     out: dict[str, dict[str, Any]] = {}
     for path_, e in acc.items():
-        cols = dict(e["cols"])
+        rows = sorted(e["rows"], key=lambda r: r.get("sim_time") or 0)
+        keys = list(dict.fromkeys(k for r in rows for k in r))
+        cols = {k: [r.get(k) for r in rows] for k in keys}
         if "sim_time" in cols:
-            order = sorted(range(len(cols["sim_time"])), key=lambda i: (cols["sim_time"][i], i))
-            cols = {k: [v[i] for i in order] for k, v in cols.items()}
             cols["sim_time"] = [t * 1e-9 for t in cols["sim_time"]]
-        out[path_] = {"rows": e["rows"], "static": e["static"], "columns": cols,
+        out[path_] = {"rows": len(rows), "static": e["static"], "columns": cols,
                       "time": cols.get("sim_time", []), "static_columns": e.get("static_cols", {})}
     return out
