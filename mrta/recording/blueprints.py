@@ -42,7 +42,7 @@ def _chunks(application_id: str, spec: L.LayoutSpec) -> list[Any]:
 
 def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
     """Send the layout of ``spec`` as the default (and active) blueprint of ``rec``."""
-    app = rec.get_application_id() or "mrta"
+    app = rr.get_application_id(recording=rec) or "mrta"
     try:
         stream = rr.RecordingStream._from_native(bindings.new_blueprint(
             application_id=app, make_default=False, make_thread_default=False,

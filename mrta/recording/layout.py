@@ -100,7 +100,7 @@ def _recent(seconds: float) -> rrb.VisibleTimeRanges:
 
 
 def _plot(name: str, origin: str, legend: bool = False, contents: list[str] | None = None,
-          recent: float | None = None, styles: dict[str, Any] | None = None) -> rrb.TimeSeriesView:
+          recent: float | None = None, styles: dict[Any, Any] | None = None) -> rrb.TimeSeriesView:
     axis = _whole_episode() if recent is None else rrb.TimeAxis(view_range=rr.TimeRange(
         start=rrb.TimeRangeBoundary.cursor_relative(seconds=-recent),
         end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.05 * recent)))

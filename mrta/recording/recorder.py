@@ -194,6 +194,8 @@ class RerunRecorder(EpisodeObserver):
         self.score.append((time, total_cost, total_reward))
 
     def on_poses(self, time: float, poses: np.ndarray) -> None:
+        if self._trace:  # sampled for another observer: the keyframes are exact already
+            return
         self.pose_t.append(time)
         self.poses.append(np.array(poses[:, :3], dtype=np.float64))
         if self._speeds:

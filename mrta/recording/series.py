@@ -45,7 +45,6 @@ def write_metrics(r: RerunRecorder) -> None:
     st = r.start
     assert st is not None
     n = len(st.true_factors)
-    names = L.robot_names(n)
     end = r.last_time if r.final else 0.0
     theta0 = r.thetas0 if r.thetas0 is not None else np.ones(n)
     thetas = list(r.theta)

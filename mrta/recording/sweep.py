@@ -50,6 +50,17 @@ def _seq(values: list[int] | np.ndarray) -> list[rr.TimeColumn]:
     return [rr.TimeColumn(STEP, sequence=np.asarray(values, dtype=np.int64))]
 
 
+def _curve_styles(c: Cell, n: int) -> dict[Any, Any]:
+    styles: dict[Any, Any] = {}
+    for i in range(n):
+        col = L.robot_colour(i, n)
+        styles[f"{cell_path(c)}/theta/robot_{i}"] = rr.SeriesLines(colors=[col], names=[f"R{i}"],
+                                                                   widths=[2.0])
+        styles[f"{cell_path(c)}/true_factor/robot_{i}"] = rr.SeriesPoints(
+            colors=[col], names=[f"R{i} true f"], markers=["circle"], marker_sizes=[3.0])
+    return styles
+
+
 def sweep_blueprint(cfg: Config, cell_list: list[Cell]) -> rrb.Blueprint:
     """Tabs: learning curves (one plot per cell), scores per run (one plot per cell), summary."""
     n = cfg.team.n_robots
@@ -58,11 +69,7 @@ def sweep_blueprint(cfg: Config, cell_list: list[Cell]) -> rrb.Blueprint:
         name=f"mu={c.mu:g} poor={c.n_poor}: theta vs evaluations", origin=cell_path(c),
         contents=[f"{cell_path(c)}/theta/**", f"{cell_path(c)}/true_factor/**"],
         plot_legend=rrb.PlotLegend(visible=False),
-        overrides={f"{cell_path(c)}/theta/robot_{i}": rr.SeriesLines(
-            colors=[L.robot_colour(i, n)], names=[f"R{i}"], widths=[2.0]) for i in range(n)}
-        | {f"{cell_path(c)}/true_factor/robot_{i}": rr.SeriesPoints(
-            colors=[L.robot_colour(i, n)], names=[f"R{i} true f"], markers=["circle"],
-            marker_sizes=[3.0]) for i in range(n)}) for c in cell_list]
+        overrides=_curve_styles(c, n)) for c in cell_list]
     scores = [rrb.TimeSeriesView(
         name=f"mu={c.mu:g} poor={c.n_poor}: score per run", origin=f"{cell_path(c)}/score",
         plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftBottom, visible=True),
@@ -133,10 +140,10 @@ def record_summary(cfg: Config, out: Path, path: Path, summary: dict[str, Any] |
                 (int(r["run"]), float(r["score"])))
         for c in cell_list:
             for s in cfg.experiment.strategies:
-                pts = sorted(scores.get((f"{c.mu:g}", str(c.n_poor), s), []))
-                if pts:
-                    rec.send_columns(f"{cell_path(c)}/score/{s}", indexes=_seq([p[0] for p in pts]),
-                                     columns=rr.Scalars.columns(scalars=[p[1] for p in pts]))
+                sc = sorted(scores.get((f"{c.mu:g}", str(c.n_poor), s), []))
+                if sc:
+                    rec.send_columns(f"{cell_path(c)}/score/{s}", indexes=_seq([p[0] for p in sc]),
+                                     columns=rr.Scalars.columns(scalars=[p[1] for p in sc]))
         rec.log(SUMMARY, rr.TextDocument(summary_markdown(cfg, summary), media_type="text/markdown"),
                 static=True)
     finally:

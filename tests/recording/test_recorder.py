@@ -1,100 +1,173 @@
-"""RerunRecorder: content read back with RrdReader, interrupted episodes, independence."""
+"""RerunRecorder: content read back with RrdReader (entities, name, episode card,
+blueprint), exact kinematic poses, failures, interrupted episodes, reproducibility."""
 
 from __future__ import annotations
 
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
-from recording_helpers import CELL, Counter, read_rrd, rerun_cli
+from recording_helpers import CELL, read_rrd, rerun_cli
 
-from mrta.experiment.protocol import evaluation_run
+from mrta.episode import run_episode
+from mrta.experiment.protocol import eval_bank, evaluation_run
 from mrta.motion import make_backend
+from mrta.motion.base import Fault
 from mrta.observers import CompletionRecord, EpisodeObserver
-from mrta.recording import RerunRecorder
+from mrta.recording import RerunRecorder, episode_recorder
 from mrta.recording import layout as L
+from mrta.rng import generator
+from mrta.scenario import make_scenario
+
+NAME = "policy_learner mu=2 poor=3 run 0 kinematic"
+
+
+class PoseLog(EpisodeObserver):
+    """The engine's own pose samples (every 0.5 s): the ground truth of the map."""
+
+    def __init__(self) -> None:
+        self.pose_sample_dt = 0.5
+        self.t: list[float] = []
+        self.p: list[np.ndarray] = []
+
+    def on_poses(self, time: float, poses: np.ndarray) -> None:
+        self.t.append(time)
+        self.p.append(np.array(poses))
 
 
 def record_episode(cfg, team, learned, paths, strategy="policy_learner", extra=()):
-    """One evaluation run with a recorder per path, closed in a finally like episode_json."""
-    counter = Counter()
-    recs = [RerunRecorder(p, cfg) for p in paths]
+    """One evaluation run with a named recorder per path, closed in a finally."""
     backend = make_backend(cfg.backend, cfg)
+    recs = [episode_recorder(cfg, CELL, strategy, 0, backend, learned, path=p) for p in paths]
     try:
-        res = evaluation_run(cfg, CELL, team, learned, strategy, 0, backend, [counter, *recs, *extra])
+        res = evaluation_run(cfg, CELL, team, learned, strategy, 0, backend, [*recs, *extra])
     finally:
         backend.close()
         for r in recs:
             r.close()
-    return res, counter
+    return res
 
 
 def verify(path: Path) -> subprocess.CompletedProcess:
-    return subprocess.run([rerun_cli(), "rrd", "verify", str(path)], capture_output=True, text=True,
-                          timeout=60)
+    return subprocess.run([rerun_cli(), "rrd", "verify", str(path)], capture_output=True,
+                          text=True, timeout=60)
 
 
 @pytest.fixture(scope="module")
 def recorded(cfg, team, learned, tmp_path_factory):
     path = tmp_path_factory.mktemp("rec") / "deep" / "er" / "episode.rrd"  # parents created
-    res, counter = record_episode(cfg, team, learned, [path])
-    return path, res, counter, read_rrd(path)
+    truth = PoseLog()
+    res = record_episode(cfg, team, learned, [path], extra=[truth])
+    return path, res, truth, read_rrd(path)
 
 
-def test_entities_exist(recorded, cfg):
-    path, res, counter, data = recorded
-    n = cfg.team.n_robots
-    want = [L.ARENA, L.EVENTS, L.INFO, L.TEAM_COST, L.TEAM_SCORE, L.TASKS + "/open", L.TASKS + "/done"]
-    for i in range(n):
-        want += [L.robot_path(i), L.robot_path(i) + "/body", L.trace_path(i), L.theta_path(i),
-                 L.true_factor_path(i), L.queue_path(i)]
-    missing = [p for p in want if p not in data]
-    assert not missing
-    assert data[L.ARENA]["static"] and data[L.robot_path(0) + "/body"]["static"]
+def test_entities_name_and_episode_card(recorded, cfg):
+    path, res, _, data = recorded
+    want = [L.ARENA, L.ROBOTS, L.TRAILS, L.TASKS_OPEN, L.TASKS_DONE, L.THETA, L.TRUE_FACTOR,
+            L.QUEUE, L.TEAM_COST, L.TEAM_REWARD, L.TEAM_SCORE, L.EVENTS, L.EPISODE]
+    assert not [p for p in want if p not in data]
+    assert data["/__properties"]["static_columns"]["RecordingInfo:name"] == [[NAME]]
+    card = data[L.EPISODE]["static_columns"]["TextDocument:text"][0][0]
+    assert card.startswith(f"**{NAME}**")
+    assert f"score {res.score:.5f}" in card and f"{res.tasks_completed}/{res.tasks_total} done" in card
+    assert "| theta end | " + " | ".join(f"{x:.2f}" for x in res.thetas) in card
 
 
-def test_pose_rows_match_engine_samples(recorded, cfg):
-    _, res, counter, data = recorded
-    assert counter.poses > 100
-    for i in range(cfg.team.n_robots):
-        e = data[L.robot_path(i)]
-        assert e["rows"] == counter.poses
-        assert "Transform3D:translation" in e["columns"] and "Transform3D:quaternion" in e["columns"]
-        assert data[L.trace_path(i)]["rows"] == counter.poses - 1
-    assert data[L.robot_path(0)]["time"][-1] == pytest.approx(res.sim_time, abs=0.5)
+def test_blueprint_is_in_the_file(recorded):
+    path, _, _, _ = recorded
+    bp = read_rrd(path, blueprint=True)
+    names = {v["columns"].get("ViewBlueprint:display_name", [[None]])[0][0] for v in bp.values()
+             if "ViewBlueprint:display_name" in v["columns"]}
+    assert {"Arena (top view)", "theta (lines) vs true factor (dots)", "Queue length (tasks)",
+            "Score = reward / cost", "Team cost (s)", "Team reward", "Episode",
+            "Auctions and events"} <= names
+    speed = [v["columns"]["TimePanelBlueprint:playback_speed"][0][0] for v in bp.values()
+             if "TimePanelBlueprint:playback_speed" in v["columns"]]
+    assert speed and speed[0] > 1  # an episode plays in about a minute, not in real time
+    eyes = [v for k, v in bp.items() if k.endswith("/EyeControls3D")]
+    assert eyes and eyes[0]["columns"]["EyeControls3D:eye_up"][0][0] == [0.0, 1.0, 0.0]
 
 
-def test_final_theta_equals_result(recorded, cfg):
-    _, res, counter, data = recorded
-    for i in range(cfg.team.n_robots):
-        vals = [v[0] for v in data[L.theta_path(i)]["columns"]["Scalars:scalars"]]
-        assert vals[-1] == pytest.approx(res.thetas[i], abs=1e-12)
-        if i in counter.last_theta:  # the last learner update is the result too
-            assert counter.last_theta[i] == pytest.approx(res.thetas[i], abs=1e-12)
-            assert vals[-2] == pytest.approx(res.thetas[i], abs=1e-12)
-        true_f = [v[0] for v in data[L.true_factor_path(i)]["columns"]["Scalars:scalars"]]
-        assert true_f[0] == pytest.approx(res_true(cfg, i))
+def test_robot_arrows_follow_the_exact_kinematic_motion(recorded, cfg):
+    """The recorder samples the backend's keyframes itself; at common times its robots
+    sit where the engine's own pose samples put them."""
+    _, res, truth, data = recorded
+    e = data[L.ROBOTS]
+    t = np.asarray(e["time"])
+    assert t[0] == 0 and t[-1] == pytest.approx(res.sim_time)
+    assert len(t) > res.sim_time / 2  # about one row per second of the episode
+    origins = e["columns"]["Arrows3D:origins"]
+    vectors = e["columns"]["Arrows3D:vectors"]
+    ti = {round(x, 6): k for k, x in enumerate(truth.t)}
+    checked = 0
+    for k, tk in enumerate(t):
+        j = ti.get(round(float(tk), 6))
+        if j is None or origins[k] is None:
+            continue
+        centre = np.asarray(origins[k])[:, :2] + 0.5 * np.asarray(vectors[k])[:, :2]
+        np.testing.assert_allclose(centre, truth.p[j][:, :2], atol=1e-4)
+        heading = np.arctan2(np.asarray(vectors[k])[:, 1], np.asarray(vectors[k])[:, 0])
+        np.testing.assert_allclose(np.cos(heading - truth.p[j][:, 2]), 1.0, atol=1e-4)
+        checked += 1
+    assert checked > 100
 
 
-def res_true(cfg, i):
+def test_theta_from_start_to_result(recorded, cfg, learned):
+    _, res, _, data = recorded
+    vals = data[L.THETA]["columns"]["Scalars:scalars"]
+    assert data[L.THETA]["time"][0] == 0.0
+    np.testing.assert_allclose(vals[0], learned.team_view)  # not only from the 1st completion
+    np.testing.assert_allclose(vals[-1], res.thetas)
+    true_f = data[L.TRUE_FACTOR]["columns"]["Scalars:scalars"]
+    np.testing.assert_allclose(true_f[0], res_true(cfg))
+
+
+def res_true(cfg):
     from mrta.experiment.protocol import cell_team
 
-    return float(cell_team(cfg, CELL).true_factors[i])
+    return cell_team(cfg, CELL).true_factors
 
 
-def test_events_and_tasks(recorded):
+def test_events_tasks_and_queues(recorded, cfg):
     _, res, _, data = recorded
-    texts = data[L.EVENTS]["columns"]["TextLog:text"]
-    auctions = [t for t in texts if t[0].startswith("auction")]
-    assert len(auctions) == res.auctions
-    assert "winner R" in auctions[0][0] and "raw s {" in auctions[0][0] and "adjusted s {" in auctions[0][0]
-    assert texts[-1][0].startswith("episode end")
-    done = data[L.TASKS + "/done"]["columns"]["Points3D:positions"]
-    assert len(done[-1]) == res.tasks_completed + res.tasks_failed
-    labels = [lab for row in data[L.TASKS + "/open"]["columns"]["Points3D:labels"] for lab in row]
-    assert any(" R" in lab for lab in labels)  # winners are named
+    texts = [t[0] for t in data[L.EVENTS]["columns"]["TextLog:text"]]
+    levels = [x[0] for x in data[L.EVENTS]["columns"]["TextLog:level"]]
+    awards = [t for t in texts if " -> R" in t]
+    assert len(awards) == res.auctions
+    first = awards[0]
+    assert first.index(" -> R") < 12 and len(first) < 90  # the winner first, a short line
+    done = [(t, lv) for t, lv in zip(texts, levels) if " done by R" in t]
+    assert len(done) == res.tasks_completed and {lv for _, lv in done} == {"INFO"}
+    assert texts[-1].startswith("episode end")
+    labels = [lab for row in data[L.TASKS_OPEN]["columns"]["Points3D:labels"] if row for lab in row]
+    assert any(">R" in lab for lab in labels)
+    assert data[L.TASKS_DONE]["rows"] == res.tasks_completed  # one point per completion
     cost = [v[0] for v in data[L.TEAM_COST]["columns"]["Scalars:scalars"]]
     assert cost[-1] == pytest.approx(res.total_cost)
+    q = np.asarray(data[L.QUEUE]["columns"]["Scalars:scalars"])
+    assert q.shape[1] == cfg.team.n_robots and q.max() >= 2 and np.all(q[-1] == 0)
+
+
+def test_failed_robot_is_marked(cfg, team, learned, tmp_path):
+    path = tmp_path / "fail.rrd"
+    scenario = make_scenario(cfg, team, generator(cfg.seed, "run", CELL.mu, CELL.n_poor, 0),
+                             faults=(Fault(2, 300.0),))
+    backend = make_backend("kinematic", cfg)
+    rec = episode_recorder(cfg, CELL, "policy_learner", 0, backend, learned, path=path)
+    try:
+        res = run_episode(cfg, scenario, team, "policy_learner", backend,
+                          eval_bank(cfg, CELL, 0, learned, team.n_robots), [rec])
+    finally:
+        rec.close()
+    assert res.robot_failures == 1
+    data = read_rrd(path)
+    e = data[L.ROBOTS]
+    rows = [(t, lab) for t, lab in zip(e["time"], e["columns"]["Arrows3D:labels"]) if lab]
+    assert [lab[2] for t, lab in rows if t < 300.0] == ["R2"]
+    assert [lab[2] for t, lab in rows if t >= 300.0] == ["R2 FAILED"]
+    assert data[L.FAILED]["time"] == [300.0]
+    assert any(t[0].startswith("R2 FAILED") for t in data[L.EVENTS]["columns"]["TextLog:text"])
 
 
 class Boom(EpisodeObserver):
@@ -111,12 +184,11 @@ class Boom(EpisodeObserver):
 
 def test_interrupted_episode_gives_valid_file(cfg, team, learned, tmp_path):
     path = tmp_path / "interrupted.rrd"
-    counter = Counter()
-    rec = RerunRecorder(path, cfg)
     backend = make_backend(cfg.backend, cfg)
+    rec = episode_recorder(cfg, CELL, "policy_learner", 0, backend, learned, path=path)
     with pytest.raises(RuntimeError, match="boom"):
         try:
-            evaluation_run(cfg, CELL, team, learned, "policy_learner", 0, backend, [counter, rec, Boom(5)])
+            evaluation_run(cfg, CELL, team, learned, "policy_learner", 0, backend, [rec, Boom(5)])
         finally:
             backend.close()
             rec.close()
@@ -124,8 +196,9 @@ def test_interrupted_episode_gives_valid_file(cfg, team, learned, tmp_path):
     out = verify(path)
     assert out.returncode == 0, out.stderr
     data = read_rrd(path)
-    assert counter.poses > 0 and data[L.robot_path(0)]["rows"] == counter.poses
+    assert data[L.ROBOTS]["rows"] > 0
     assert data[L.EVENTS]["columns"]["TextLog:text"][-1][0].startswith("episode interrupted")
+    assert "interrupted" in data[L.EPISODE]["static_columns"]["TextDocument:text"][0][0]
 
 
 def test_two_recorders_independent_and_reproducible(cfg, team, learned, tmp_path):
@@ -133,10 +206,10 @@ def test_two_recorders_independent_and_reproducible(cfg, team, learned, tmp_path
     record_episode(cfg, team, learned, [a, b])  # two recorders on one episode
     record_episode(cfg, team, learned, [c])     # same seed, another episode
     da, dc = read_rrd(a), read_rrd(c)
-    assert set(da) - {k for k in da if k.startswith(("/container", "/view"))} == \
-        set(dc) - {k for k in dc if k.startswith(("/container", "/view"))}
-    for k in (L.robot_path(2), L.theta_path(1), L.EVENTS, L.TASKS + "/open"):
+    assert set(da) == set(dc)
+    for k in (L.ROBOTS, L.THETA, L.EVENTS, L.TASKS_OPEN, L.EPISODE, "/__properties"):
         assert da[k]["columns"] == dc[k]["columns"]
+        assert da[k]["static_columns"] == dc[k]["static_columns"]
     for other in (b, c):  # compare parses both files fully: all three are readable
         cmp = subprocess.run([rerun_cli(), "rrd", "compare", "--unordered", str(a), str(other)],
                              capture_output=True, text=True, timeout=60)
@@ -144,11 +217,13 @@ def test_two_recorders_independent_and_reproducible(cfg, team, learned, tmp_path
 
 
 def test_other_strategy_and_no_start(cfg, team, learned, tmp_path):
-    res, counter = record_episode(cfg, team, learned, [tmp_path / "k.rrd"], strategy="known_state")
+    res = record_episode(cfg, team, learned, [tmp_path / "k.rrd"], strategy="known_state")
     data = read_rrd(tmp_path / "k.rrd")
-    vals = [v[0] for v in data[L.theta_path(0)]["columns"]["Scalars:scalars"]]
-    assert vals == [pytest.approx(res.thetas[0])]
+    vals = np.asarray(data[L.THETA]["columns"]["Scalars:scalars"])
+    np.testing.assert_allclose(vals, np.tile(res.thetas, (len(vals), 1)))  # known from t = 0
+    assert data["/__properties"]["static_columns"]["RecordingInfo:name"][0] == \
+        ["known_state mu=2 poor=3 run 0 kinematic"]
     empty = RerunRecorder(tmp_path / "empty.rrd", cfg)
     empty.close()
-    out = verify(tmp_path / "empty.rrd")  # (verifying a whole episode costs ~5 s of CPU)
+    out = verify(tmp_path / "empty.rrd")
     assert out.returncode == 0, out.stderr

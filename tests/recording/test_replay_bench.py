@@ -62,8 +62,7 @@ def test_cli_episode_record(tmp_path, capsys):
     from recording_helpers import read_rrd
 
     data = read_rrd(out)
-    assert [v[0] for v in data["/metrics/theta/robot_0"]["columns"]["Scalars:scalars"]][-1] == \
-        pytest.approx(doc["thetas"][0])
+    assert data["/metrics/theta"]["columns"]["Scalars:scalars"][-1] == pytest.approx(doc["thetas"])
 
 
 def test_record_overhead_keys(cfg):
