@@ -20,13 +20,20 @@ from typing import Any
 
 import yaml
 
+from mrta.auction.plan import INSERTION_RULES
+from mrta.auction.strategies import STRATEGY_NAMES as STRATEGIES
 from mrta.errors import MrtaError
+from mrta.learning.rewards import REWARD_SHAPE_NAMES as REWARD_SHAPES
+from mrta.motion import BACKEND_NAMES as BACKENDS
 
-STRATEGIES = ("naive", "known_state", "policy_learner", "no_cooperation")
-INSERTION_RULES = ("append", "cheapest")
-REWARD_SHAPES = ("gaussian", "triangular", "log_gaussian")
+FAILED_AUCTIONEER_RULES = ("last_position", "handover", "hold")
 LEARNER_SCOPES = ("centralized", "per_auctioneer")
-BACKENDS = ("kinematic", "physics")
+LEARNERS = ("pgrl", "running_mean", "ewma", "bayes")  # mrta.learning.estimators.LEARNERS
+SHARING = ("none", "gossip")
+CHANGE_DETECTORS = ("none", "cusum")  # mrta.learning.drift.DETECTORS
+DEGRADATION_KINDS = ("step", "ramp", "recovery")
+OBSTACLE_KINDS = ("box", "cylinder")
+AVOIDANCE_METHODS = ("none", "orca")
 PROFILE_KINDS = ("payload", "weak_motor", "wheel_radius", "low_traction", "battery")
 PROFILE_MODES = ("factor", "physical")
 
@@ -47,6 +54,20 @@ def _f(default: Any, **spec: Any) -> Any:
 
 
 @dataclass(frozen=True)
+class DegradationConfig:
+    """One change of a robot's mean factor over episode time (s), applied in order of
+    ``start``: ``step`` jumps to ``to`` at ``start``; ``ramp`` goes linearly from the
+    factor at ``start`` to ``to`` at ``end``; ``recovery`` returns the same way (a step
+    when ``end`` <= ``start``) to the robot's drawn factor f_i."""
+
+    robot: int = _f(0, lo=0, doc="robot id")
+    kind: str = _f("step", choices=DEGRADATION_KINDS)
+    start: float = _f(0.0, lo=0.0, doc="s of episode time")
+    end: float = _f(0.0, lo=0.0, doc="s; end of a ramp or recovery")
+    to: float = _f(1.0, lo=0.0, lo_open=True, doc="factor reached (step, ramp)")
+
+
+@dataclass(frozen=True)
 class TeamConfig:
     """Team: size and how poor performers are drawn (f_i ~ N(mu, factor_sigma))."""
 
@@ -54,12 +75,43 @@ class TeamConfig:
     factor_sigma: float = _f(0.1, lo=0.0, doc="std of a poor performer's mean factor f_i")
     task_factor_sigma: float = _f(0.1, lo=0.0, doc="std of the per-task factor around f_i")
     min_factor: float = _f(0.1, lo=0.0, lo_open=True, doc="lower clip of any drawn factor")
+    degradation: list[DegradationConfig] = _f([], doc="factor schedules (kinematic backend)")
+
+
+@dataclass(frozen=True)
+class ObstacleShape:
+    """One listed obstacle: a box (``length`` x ``width`` m, rotated by ``yaw`` rad) or a
+    cylinder (``radius`` m), centred at (``x``, ``y``) m, ``height`` m tall."""
+
+    kind: str = _f("box", choices=OBSTACLE_KINDS)
+    x: float = _f(0.0, doc="centre x, m")
+    y: float = _f(0.0, doc="centre y, m")
+    length: float = _f(1.0, lo=0.0, lo_open=True, doc="box: extent along its yawed x axis, m")
+    width: float = _f(1.0, lo=0.0, lo_open=True, doc="box: extent along its yawed y axis, m")
+    radius: float = _f(0.5, lo=0.0, lo_open=True, doc="cylinder: radius, m")
+    yaw: float = _f(0.0, doc="box: rotation about z, rad")
+    height: float = _f(0.5, lo=0.0, lo_open=True, doc="m (drawing and physics only)")
+
+
+@dataclass(frozen=True)
+class ObstaclesConfig:
+    """Static obstacles: listed ``shapes`` plus, with ``density`` > 0, boxes and cylinders
+    generated from the experiment seed (one map per experiment)."""
+
+    shapes: list[ObstacleShape] = _f([], doc="listed obstacles")
+    density: float = _f(0.0, lo=0.0, hi=0.4, doc="generated: fraction of the arena area covered")
+    size_min: float = _f(0.5, lo=0.0, lo_open=True, doc="generated: smallest side / diameter, m")
+    size_max: float = _f(3.0, lo=0.0, lo_open=True, doc="generated: largest side / diameter, m")
+    margin: float = _f(0.15, lo=0.0, doc="planning inflation beyond robot.radius, m")
+    clearance: float = _f(0.6, lo=0.0, lo_open=True,
+                          doc="least distance from a target or start pose to an obstacle, m")
 
 
 @dataclass(frozen=True)
 class ArenaConfig:
     size: float = _f(50.0, lo=0.0, lo_open=True, doc="side of the square arena, m")
     walls: bool = _f(False, doc="physics: build walls around the arena")
+    obstacles: ObstaclesConfig = field(default_factory=ObstaclesConfig)
 
 
 @dataclass(frozen=True)
@@ -69,6 +121,9 @@ class RobotConfig:
     speed: float = _f(1.0, lo=0.0, lo_open=True, doc="nominal speed, m/s")
     turn_rate: float = _f(1.0, lo=0.0, lo_open=True, doc="nominal turn-in-place rate, rad/s")
     count_rotation: bool = _f(True, doc="estimator counts turn-in-place time")
+    radius: float = _f(0.25, lo=0.0, lo_open=True,
+                       doc="footprint radius, m (obstacle inflation, avoidance, spacing)")
+    knows_map: bool = _f(True, doc="bids on the planned path (false: the straight line)")
 
 
 @dataclass(frozen=True)
@@ -84,6 +139,11 @@ class TaskConfig:
 class AuctionConfig:
     comm_range: float | None = _f(30.0, lo=0.0, doc="m; null = unlimited")
     insertion: str = _f("append", choices=INSERTION_RULES, doc="O1 append or cheapest insertion")
+    failed_auctioneer: str = _f(
+        "last_position", choices=FAILED_AUCTIONEER_RULES,
+        doc="who auctions the tasks of a failed robot's stream: last_position (it still "
+            "does, from where it stopped), handover (the nearest live teammate), hold (nobody: "
+            "they count as failed)")
 
 
 @dataclass(frozen=True)
@@ -92,6 +152,15 @@ class RewardConfig:
 
     shape: str = _f("gaussian", choices=REWARD_SHAPES)
     width: float = _f(1.0, lo=0.0, lo_open=True, doc="width of the peak")
+
+
+@dataclass(frozen=True)
+class ChangeDetectionConfig:
+    """CUSUM on ln(observed ratio / theta) (:mod:`mrta.learning.drift`)."""
+
+    method: str = _f("none", choices=CHANGE_DETECTORS)
+    slack: float = _f(0.05, lo=0.0, doc="k, ln units: drift tolerated without evidence")
+    threshold: float = _f(0.5, lo=0.0, lo_open=True, doc="h, ln units: alarm level")
 
 
 @dataclass(frozen=True)
@@ -105,6 +174,14 @@ class LearningConfig:
     eval_epsilon: float = _f(0.1, lo=0.0, lo_open=True, doc="reduced epsilon online in evaluation")
     learning_auctions: int = _f(1000, lo=0, doc="auctions in the learning phase")
     scope: str = _f("centralized", choices=LEARNER_SCOPES)
+    learner: str = _f("pgrl", choices=LEARNERS, doc="cost-factor learner (mrta.learning.estimators)")
+    score_all_proposals: bool = _f(True, doc="pgrl: score every proposal on each observation")
+    half_life: float = _f(20.0, lo=0.0, lo_open=True,
+                          doc="observations; ewma weight and bayes evidence halve over it")
+    bayes_sigma: float = _f(0.1, lo=0.0, lo_open=True, doc="bayes: std of ln(observed ratio)")
+    sharing: str = _f("none", choices=SHARING,
+                      doc="per_auctioneer: gossip feeds each observation to auctioneers in range")
+    change_detection: ChangeDetectionConfig = field(default_factory=ChangeDetectionConfig)
     theta_min: float = _f(0.05, lo=0.0, lo_open=True, doc="guard: theta is clipped to this")
     theta_max: float = _f(100.0, lo=0.0, lo_open=True, doc="guard: theta is clipped to this")
     reward: RewardConfig = field(default_factory=RewardConfig)
@@ -114,12 +191,17 @@ class LearningConfig:
 class PhysicsConfig:
     """PyBullet backend settings (used with ``backend: physics``)."""
 
-    dt: float = _f(1.0 / 60.0, lo=0.0, lo_open=True, doc="physics time step, s")
-    control_every: int = _f(1, lo=1, doc="physics steps per controller update")
+    dt: float = _f(1.0 / 40.0, lo=0.0, lo_open=True,
+                   doc="physics time step, s (factor robots; see mrta bench --dt-study)")
+    profile_dt: float = _f(1.0 / 120.0, lo=0.0, lo_open=True,
+                           doc="physics time step for teams with physical profiles, s")
+    control_every: int = _f(2, lo=1, doc="physics steps per controller update (20 Hz at dt 1/40)")
     solver_iterations: int = _f(10, lo=1)
     urdf: str = _f("models/diffbot.urdf", doc="robot model, relative to the project root or absolute")
     arrival_tolerance: float = _f(0.15, lo=0.0, lo_open=True, doc="m")
     robot_collisions: bool = _f(False, doc="robots collide with each other")
+    avoidance: str = _f("none", choices=AVOIDANCE_METHODS,
+                        doc="local robot-robot avoidance: none or orca (pyrvo)")
     stall_time: float = _f(20.0, lo=0.0, lo_open=True, doc="s without progress -> failed")
     time_cap_factor: float = _f(10.0, lo=1.0, doc="episode cap = factor * last announcement time")
     gui: bool = _f(False, doc="open the PyBullet GUI (needs a display)")
@@ -337,6 +419,22 @@ def _cross_checks(cfg: Config) -> None:
         raise ConfigError(f"learning.initial_theta: expected a value in [learning.theta_min, "
                           f"learning.theta_max] = [{lr.theta_min:g}, {lr.theta_max:g}], "
                           f"got {lr.initial_theta:g}")
+    _check_obstacles(cfg)
+    for i, d in enumerate(cfg.team.degradation):
+        where = f"team.degradation[{i}]"
+        if d.robot >= cfg.team.n_robots:
+            raise ConfigError(f"{where}.robot: expected a robot id < team.n_robots "
+                              f"({cfg.team.n_robots}), got {d.robot}")
+        if d.kind == "ramp" and d.end <= d.start:
+            raise ConfigError(f"{where}.end: expected a time after start ({d.start:g} s) for a "
+                              f"ramp, got {d.end:g}")
+    if cfg.team.degradation and cfg.backend != "kinematic":
+        raise ConfigError(f"team.degradation: supported on the kinematic backend only, got "
+                          f"backend {cfg.backend!r}")
+    if lr.sharing != "none" and lr.scope != "per_auctioneer":
+        raise ConfigError(f"learning.sharing: {lr.sharing!r} needs learning.scope "
+                          f"'per_auctioneer' (a centralized learner shares everything), got "
+                          f"{lr.scope!r}")
     ex = cfg.experiment
     for key in ("mus", "n_poor", "strategies"):
         items = getattr(ex, key)
@@ -386,6 +484,21 @@ def _check_profiles(cfg: Config) -> None:
     if pr.mode == "physical" and cal.leg_max > 0.9 * cfg.arena.size:
         raise ConfigError(f"profiles.calibration.leg_max: expected a value <= 0.9 x arena.size "
                           f"({0.9 * cfg.arena.size:g}), got {cal.leg_max:g}")
+
+
+def _check_obstacles(cfg: Config) -> None:
+    ob, size = cfg.arena.obstacles, cfg.arena.size
+    if ob.size_min > ob.size_max:
+        raise ConfigError(f"arena.obstacles.size_min: expected a value <= "
+                          f"arena.obstacles.size_max ({ob.size_max:g}), got {ob.size_min:g}")
+    inflate = cfg.robot.radius + ob.margin
+    if ob.clearance <= inflate:
+        raise ConfigError(f"arena.obstacles.clearance: expected a value > robot.radius + "
+                          f"arena.obstacles.margin ({inflate:g} m), got {ob.clearance:g}")
+    for i, sh in enumerate(ob.shapes):
+        if not (0.0 <= sh.x <= size and 0.0 <= sh.y <= size):
+            raise ConfigError(f"arena.obstacles.shapes[{i}]: expected a centre inside the arena "
+                              f"[0, {size:g}] m, got ({sh.x:g}, {sh.y:g})")
 
 
 def config_from_dict(data: Any, source: str = "<dict>") -> Config:

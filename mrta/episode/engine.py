@@ -13,16 +13,19 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from mrta.auction.auctioneer import robots_in_range
 from mrta.auction.strategies import Strategy, make_strategy
 from mrta.config import Config
 from mrta.episode.allocation import Allocation
 from mrta.episode.dispatch import CompositeObserver
 from mrta.episode.ledger import Ledger
+from mrta.estimator import leg_model
 from mrta.learning.bank import LearnerBank
 from mrta.motion.base import Completion, Event, Failure, MotionBackend, Task
 from mrta.observers import EpisodeObserver
 from mrta.records import EpisodeResult, EpisodeStart
 from mrta.scenario import Scenario, Team
+from mrta.world import make_world
 
 
 def episode_time_cap(cfg: Config, scenario: Scenario) -> float:
@@ -45,14 +48,20 @@ class Engine:
         self.learner_bank = bank if strategy.learns else None  # fed by completions
         self.n_robots = team.n_robots
         self.events = CompositeObserver(observers)
-        self.allocation = Allocation(self.n_robots, scenario.world(cfg).motion, strategy,
-                                     backend, cfg.auction.comm_range, cfg.auction.insertion)
+        spec = scenario.world(cfg)
+        self.allocation = Allocation(self.n_robots, spec.motion, strategy, backend,
+                                     cfg.auction.comm_range, cfg.auction.insertion,
+                                     cfg.auction.failed_auctioneer,
+                                     leg_model(spec.world, spec.knows_map))
         self.ledger = Ledger(self.n_robots, cfg.tasks.reward)
         self.reauctions = 0
         self.robot_failures = 0
         self.sample_dt = self.events.pose_sample_dt
         self.next_sample = 0.0
         self.t_last = 0.0  # time of the latest announcement or event, s
+        self.comm_range = cfg.auction.comm_range
+        # each robot's head task leg: (start time s, nominal leg time s), for the learning signal
+        self.leg_start: list[tuple[float, float] | None] = [None] * self.n_robots
 
     # -- time ---------------------------------------------------------------------------
     def start(self, start: EpisodeStart) -> None:
@@ -108,17 +117,27 @@ class Engine:
         plan = self.allocation.plans[ev.robot]
         task = plan.pop_head(ev.task_id)
         ledger = self.ledger
-        rec, (_, raw, _, auctioneer) = ledger.complete(ev.time, ev.robot, ev.task_id,
-                                                       task.origin, not plan.tasks)
+        rec, (_, _, _, auctioneer) = ledger.complete(ev.time, ev.robot, ev.task_id,
+                                                     task.origin, not plan.tasks)
+        leg = self.leg_start[ev.robot]
+        self.leg_start[ev.robot] = (ev.time, plan.legs[0]) if plan.tasks else None
         bank = self.learner_bank
-        if bank is not None and raw > 0:
-            bank.observe(auctioneer, ev.robot, rec.actual / raw)
+        if bank is not None and leg is not None and leg[1] > 0:
+            # observed cost factor (paper Fig. 3): the robot's own execution of this task,
+            # from the start of its leg to completion, over the nominal estimate of that
+            # leg; insertions elsewhere in the queue do not enter it
+            near: Sequence[int] = ()
+            if bank.shares:
+                near = robots_in_range(auctioneer, self.backend.pose_list(),
+                                       self.allocation.alive, self.comm_range)
+            bank.observe(auctioneer, ev.robot, (ev.time - leg[0]) / leg[1], near)
         else:
             bank = None
         self.events.completed(rec, ledger, len(plan), bank)
 
     def _fail(self, ev: Failure) -> None:
         self.robot_failures += 1
+        self.leg_start[ev.robot] = None
         lost = self.allocation.fail(ev.robot, ev.task_ids)
         self.ledger.close_busy(ev.robot, ev.time)
         self.events.on_failure(ev.time, ev.robot, ev.reason, ev.task_ids)
@@ -134,14 +153,17 @@ class Engine:
         award; a task nobody can take counts as failed at the end."""
         allocation = self.allocation
         outcome = allocation.offer(task)
-        _, bids, _, adjusted, winner, poses = outcome
+        auctioneer, _, bids, _, adjusted, winner, poses = outcome
         t = self.backend.time
         queue_length = 0
         if winner is not None:
             bid = bids[winner]
             was_idle = allocation.assign(task, winner, bid, poses[winner])
+            if was_idle:
+                self.leg_start[winner] = (t, allocation.plans[winner].legs[0])
             self.ledger.award(task.task_id, winner,
-                              (t, bid.seconds, adjusted[winner], task.origin), was_idle)
+                              (t, bid.seconds, adjusted[winner],
+                               task.origin if auctioneer is None else auctioneer), was_idle)
             queue_length = len(allocation.plans[winner])
         self.events.offered(t, task, outcome, reauction, self.strategy.cooperative, queue_length)
 
@@ -190,9 +212,11 @@ def run_episode(cfg: Config, scenario: Scenario, team: Team, strategy: str,
     cap = episode_time_cap(cfg, scenario)
     backend.reset(scenario.world(cfg, time_cap=cap))
     engine = Engine(cfg, scenario, team, strat, backend, bank, observers)
+    world = make_world(cfg)
     engine.start(EpisodeStart(strategy, backend.name, cfg.arena.size,
                               scenario.initial_poses.copy(), team.true_factors.copy(),
-                              tuple(tasks), cfg.auction.comm_range))
+                              tuple(tasks), cfg.auction.comm_range,
+                              obstacles=world.obstacles if world is not None else ()))
     for task in tasks:
         engine.announce(task)
     engine.drain(cap)

@@ -15,8 +15,11 @@ from typing import TYPE_CHECKING, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-if TYPE_CHECKING:
+from mrta.motion.degradation import RobotSchedule
+
+if TYPE_CHECKING:  # pragma: no cover
     from mrta.config import RobotProfile
+    from mrta.world import World
 
 
 class Task(NamedTuple):
@@ -65,10 +68,16 @@ class WorldSpec:
     factor_table: shape (n_robots, n_tasks); executing task j takes robot i
         ``factor_table[i, j]`` times its nominal time (1.0 for good robots).
     arena_size: side of the square arena [0, size]^2 in m.
+    schedules: per-robot factor changes over time (:mod:`mrta.motion.degradation`),
+        evaluated at ``clock_offset`` + episode time (s) when a leg starts (kinematic).
     profiles: per robot, its physical profile or None (nominal body); empty for the
         paper's factor robots. With profiles the physics backend builds each body from
         its profile and ignores factor_table (the physics makes a robot slow); the
         kinematic backend uses factor_table (the calibrated scalars) and ignores profiles.
+    world: obstacles and path planner (None: an empty arena, straight legs); every leg
+        follows the planned path. knows_map: the robots' own estimates (bids and
+        :meth:`MotionBackend.nominal_remaining`) use the planned path; False: the straight
+        line to the target, whatever the robot drives.
     """
 
     initial_poses: np.ndarray
@@ -78,6 +87,10 @@ class WorldSpec:
     faults: tuple[Fault, ...] = ()
     time_cap: float = float("inf")
     profiles: tuple[RobotProfile | None, ...] = ()
+    schedules: tuple[RobotSchedule, ...] = ()
+    clock_offset: float = 0.0
+    world: World | None = None
+    knows_map: bool = True
 
     @property
     def n_robots(self) -> int:

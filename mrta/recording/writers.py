@@ -6,9 +6,10 @@ calls (whole arrays, no per-row Python loop over samples). Units: m, rad, s.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyarrow as pa
@@ -25,10 +26,12 @@ BODY_HALF = 0.1  # m, half height of a drawn robot body
 
 @dataclass(frozen=True)
 class Box:
-    """An axis-aligned box (wall or obstacle): centre (x, y, z) and half sizes, m."""
+    """A box (wall or obstacle): centre (x, y, z) and half sizes along its own axes, m;
+    ``yaw`` rad about z."""
 
     center: tuple[float, float, float]
     half: tuple[float, float, float]
+    yaw: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -47,15 +50,29 @@ def wall_boxes(size: float, thickness: float = 0.2, height: float = 0.5) -> list
             Box((-t / 2, c, h), (t / 2, c, h)), Box((size + t / 2, c, h), (t / 2, c, h))]
 
 
+def obstacle_shapes(obstacles: Sequence[Any]) -> list[Box | Cylinder]:
+    """:class:`mrta.world.obstacles.Obstacle` records (kind, x, y, size_x, size_y, yaw,
+    height) as drawable shapes standing on the floor."""
+    out: list[Box | Cylinder] = []
+    for ob in obstacles:
+        if ob.kind == "cylinder":
+            out.append(Cylinder((ob.x, ob.y, ob.height / 2), ob.size_x / 2, ob.height))
+        else:
+            out.append(Box((ob.x, ob.y, ob.height / 2), (ob.size_x / 2, ob.size_y / 2,
+                                                         ob.height / 2), ob.yaw))
+    return out
+
+
 def write_shapes(rec: rr.RecordingStream, path: str, shapes: Sequence[Box | Cylinder],
                  colour: tuple[int, int, int]) -> None:
     """Static boxes and cylinders under ``path`` (``path/boxes``, ``path/cylinders``)."""
     boxes = [s for s in shapes if isinstance(s, Box)]
     cyls = [s for s in shapes if isinstance(s, Cylinder)]
     if boxes:
+        quats = [(0.0, 0.0, math.sin(b.yaw / 2), math.cos(b.yaw / 2)) for b in boxes]
         rec.log(path + "/boxes", rr.Boxes3D(centers=[b.center for b in boxes],
-                                            half_sizes=[b.half for b in boxes], colors=[colour],
-                                            fill_mode="solid"), static=True)
+                                            half_sizes=[b.half for b in boxes], quaternions=quats,
+                                            colors=[colour], fill_mode="solid"), static=True)
     if cyls:
         rec.log(path + "/cylinders", rr.Cylinders3D(
             centers=[c.center for c in cyls], radii=[c.radius for c in cyls],
@@ -79,8 +96,9 @@ def write_scene(r: RerunRecorder) -> None:
                 static=True)
         if r.walls:
             write_shapes(rec, L.WALLS, r.walls, (130, 130, 130))
-        if r.obstacles:
-            write_shapes(rec, L.OBSTACLES, r.obstacles, L.OBSTACLE_COLOUR)
+        shapes = [*r.obstacles, *obstacle_shapes(st.obstacles)]
+        if shapes:
+            write_shapes(rec, L.OBSTACLES, shapes, L.OBSTACLE_COLOUR)
     times, col_rows, lab_rows = [0.0], [cols.copy()], [list(names)]
     for t, robot, _, _ in sorted(r.failures):
         c, lab = col_rows[-1].copy(), list(lab_rows[-1])

@@ -227,3 +227,35 @@ def test_other_strategy_and_no_start(cfg, team, learned, tmp_path):
     empty.close()
     out = verify(tmp_path / "empty.rrd")
     assert out.returncode == 0, out.stderr
+
+
+def test_obstacles_drawn_and_path_legs_exact(cfg, tmp_path):
+    """With an obstacle the kinematic legs follow planned paths; the recorder's keyframes
+    still put every robot where the engine samples it, and the obstacle is on the map."""
+    from mrta.config import ObstacleShape, replace
+    from mrta.experiment.protocol import cell_team, learning_phase
+
+    ocfg = replace(cfg, **{"arena.obstacles.shapes": [
+        ObstacleShape("box", 25.0, 25.0, length=10.0, width=6.0, yaw=0.3),
+        ObstacleShape("cylinder", 12.0, 38.0, radius=2.0)],
+        "tasks.per_robot": 12, "learning.learning_auctions": 60})
+    team, learned = cell_team(ocfg, CELL), learning_phase(ocfg, CELL)
+    truth = PoseLog()
+    path = tmp_path / "obst.rrd"
+    record_episode(ocfg, team, learned, [path], extra=[truth])
+    data = read_rrd(path)
+    assert data[L.OBSTACLES + "/boxes"]["static_columns"]["Boxes3D:half_sizes"][0] == \
+        [[5.0, 3.0, 0.25]]
+    assert L.OBSTACLES + "/cylinders" in data
+    e = data[L.ROBOTS]
+    ti = {round(x, 6): k for k, x in enumerate(truth.t)}
+    checked = 0
+    for k, tk in enumerate(e["time"]):
+        j = ti.get(round(float(tk), 6))
+        if j is None or e["columns"]["Arrows3D:origins"][k] is None:
+            continue
+        centre = (np.asarray(e["columns"]["Arrows3D:origins"][k])[:, :2]
+                  + 0.5 * np.asarray(e["columns"]["Arrows3D:vectors"][k])[:, :2])
+        np.testing.assert_allclose(centre, truth.p[j][:, :2], atol=1e-4)
+        checked += 1
+    assert checked > 50
