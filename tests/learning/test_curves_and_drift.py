@@ -23,7 +23,7 @@ def _rows(path: Path) -> list[dict[str, str]]:
 
 
 def test_learn_curve_every_learner_and_a_changing_true_factor(tmp_path: Path) -> None:
-    cfg = config_from_dict({"team": {"degradation": [{"robot": 0, "kind": "step", "start": 1500.0,
+    cfg = config_from_dict({"team": {"degradation": [{"robot": 0, "kind": "step", "start": 800.0,
                                                       "to": 3.0}]},
                             "experiment": {"learn_curve_evaluations": 60}})
     csv_path, png = learn_curve(cfg, 2.0, tmp_path)
@@ -33,6 +33,10 @@ def test_learn_curve_every_learner_and_a_changing_true_factor(tmp_path: Path) ->
     poor = [r for r in rows if r["robot"] == "0" and r["learner"] == "running_mean"]
     truth = [float(r["true_factor"]) for r in poor]
     assert truth[0] == 2.0 and truth[-1] == 3.0 and truth == sorted(truth)
+    # the schedule's clock runs on across the learning phase's episodes: later episodes
+    # start degraded, so the tracking learner ends at the new factor
+    ewma = [float(r["theta"]) for r in rows if r["robot"] == "0" and r["learner"] == "ewma"]
+    assert abs(ewma[-1] - 3.0) < 0.15
     again, _ = learn_curve(cfg, 2.0, tmp_path / "again", ["running_mean", "ewma", "bayes", "pgrl"])
     assert sorted(csv_path.read_text().splitlines()) == sorted(again.read_text().splitlines())
 
