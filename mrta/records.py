@@ -8,11 +8,14 @@ in s, positions in m, headings in rad.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from mrta.motion.base import Task
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mrta.world.obstacles import Obstacle
 
 
 @dataclass(frozen=True)
@@ -20,7 +23,9 @@ class EpisodeStart:
     """Static facts of an episode.
 
     initial_poses: (n_robots, 3) as (x m, y m, yaw rad); true_factors: (n_robots,) hidden
-    mean cost factor f_i; tasks: every task of the episode in announcement order.
+    mean cost factor f_i; tasks: every task of the episode in announcement order;
+    obstacles: the static obstacles (kind "box" / "cylinder", centre x, y m, full extents
+    size_x, size_y m along the body axes, yaw rad, height m; see :mod:`mrta.world.obstacles`).
     """
 
     strategy: str
@@ -31,6 +36,7 @@ class EpisodeStart:
     tasks: tuple[Task, ...]
     comm_range: float | None
     robot_radius: float = 0.2
+    obstacles: tuple[Obstacle, ...] = ()
 
 
 @dataclass(frozen=True)

@@ -19,11 +19,13 @@ from mrta.config import Config
 from mrta.episode.allocation import Allocation
 from mrta.episode.dispatch import CompositeObserver
 from mrta.episode.ledger import Ledger
+from mrta.estimator import leg_model
 from mrta.learning.bank import LearnerBank
 from mrta.motion.base import Completion, Event, Failure, MotionBackend, Task
 from mrta.observers import EpisodeObserver
 from mrta.records import EpisodeResult, EpisodeStart
 from mrta.scenario import Scenario, Team
+from mrta.world import make_world
 
 
 def episode_time_cap(cfg: Config, scenario: Scenario) -> float:
@@ -46,9 +48,11 @@ class Engine:
         self.learner_bank = bank if strategy.learns else None  # fed by completions
         self.n_robots = team.n_robots
         self.events = CompositeObserver(observers)
-        self.allocation = Allocation(self.n_robots, scenario.world(cfg).motion, strategy,
-                                     backend, cfg.auction.comm_range, cfg.auction.insertion,
-                                     cfg.auction.failed_auctioneer)
+        spec = scenario.world(cfg)
+        self.allocation = Allocation(self.n_robots, spec.motion, strategy, backend,
+                                     cfg.auction.comm_range, cfg.auction.insertion,
+                                     cfg.auction.failed_auctioneer,
+                                     leg_model(spec.world, spec.knows_map))
         self.ledger = Ledger(self.n_robots, cfg.tasks.reward)
         self.reauctions = 0
         self.robot_failures = 0
@@ -208,9 +212,11 @@ def run_episode(cfg: Config, scenario: Scenario, team: Team, strategy: str,
     cap = episode_time_cap(cfg, scenario)
     backend.reset(scenario.world(cfg, time_cap=cap))
     engine = Engine(cfg, scenario, team, strat, backend, bank, observers)
+    world = make_world(cfg)
     engine.start(EpisodeStart(strategy, backend.name, cfg.arena.size,
                               scenario.initial_poses.copy(), team.true_factors.copy(),
-                              tuple(tasks), cfg.auction.comm_range))
+                              tuple(tasks), cfg.auction.comm_range,
+                              obstacles=world.obstacles if world is not None else ()))
     for task in tasks:
         engine.announce(task)
     engine.drain(cap)

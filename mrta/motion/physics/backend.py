@@ -30,10 +30,12 @@ import numpy as np
 import pybullet as p
 
 from mrta.config import PhysicsConfig
-from mrta.estimator import remaining_leg_time
+from mrta.estimator import path_time, remaining_leg_time
 from mrta.motion.base import Completion, Event, Failure, Fault, Task, WorldSpec, check_index
 from mrta.motion.physics import client, diffbot, profiles
 from mrta.motion.physics.controller import ControllerGains, control
+from mrta.motion.physics.obstacles import build_obstacles
+from mrta.motion.physics.waypoints import path_remaining, plan_leg
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +53,7 @@ class _Bot:
 
     __slots__ = ("body", "queue", "mode", "turning", "factor", "wait_until", "pending",
                  "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival", "state",
-                 "profiled")
+                 "profiled", "path", "wp", "rest")
 
     def __init__(self, body: int, state: profiles.BodyState, profiled: bool = False) -> None:
         self.body = body
@@ -68,8 +70,11 @@ class _Bot:
         self.disabled = False
         self.cmd = [0.0, 0.0]  # reused wheel-speed list, rad/s
         self.last = (math.nan, math.nan)  # last wheel speeds sent, rad/s
-        self.tx = self.ty = 0.0
+        self.tx = self.ty = 0.0  # current waypoint (the target on a straight leg), m
         self.t_arrival = 0.0
+        self.path: tuple[tuple[float, float], ...] = ()  # waypoints of the leg, m
+        self.wp = 0  # index of the current waypoint in path
+        self.rest = 0.0  # nominal drive time (s) of the path after the current waypoint
 
 
 class PhysicsBackend:
@@ -103,7 +108,7 @@ class PhysicsBackend:
         self.model: diffbot.RobotModel | None = None
         self.gains = ControllerGains()
         self._joints: list[int] = []
-        self._loaded: tuple | None = None  # (n_robots, arena m, profiles) of the loaded world
+        self._loaded: tuple | None = None  # (n_robots, arena m, profiles, obstacles) loaded
         self._states0: list[profiles.BodyState] = []  # per body, as loaded
         self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
 
@@ -115,7 +120,8 @@ class PhysicsBackend:
             if not 0 <= f.robot < world.n_robots:
                 raise ValueError(f"fault on robot {f.robot}, but the world has {world.n_robots}")
         self.dt = self.cfg.profile_dt if world.profiles else self.cfg.dt
-        key = (world.n_robots, world.arena_size, tuple(world.profiles))
+        obstacles = world.world.obstacles if world.world is not None else ()
+        key = (world.n_robots, world.arena_size, tuple(world.profiles), obstacles)
         if self._bots and self._loaded == key:
             self._reuse_world(world)
         else:
@@ -141,6 +147,8 @@ class PhysicsBackend:
         cfg, cid = self.cfg, self._cid
         client.build_static_world(cid, self.dt, cfg.solver_iterations, world.arena_size,
                                   self.walls, cfg.gui)
+        if world.world is not None:
+            build_obstacles(cid, world.world.obstacles)
         self._bots = []
         self.model = None
         believed = profiles.urdf_wheel_radius(self.urdf)
@@ -336,6 +344,12 @@ class PhysicsBackend:
                 continue
             left, right, bot.turning, dist, err = control(
                 x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
+            if dist <= tol and bot.wp + 1 < len(bot.path):  # next waypoint
+                bot.wp += 1
+                bot.tx, bot.ty = bot.path[bot.wp]
+                bot.rest = path_remaining(bot.path, bot.wp, inv_speed)
+                left, right, bot.turning, dist, err = control(
+                    x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
             if dist <= tol:
                 bot.mode, bot.pending, bot.t_arrival = WAIT, True, t
                 bot.wait_until = t + bot.queue[0].dwell * bot.factor
@@ -343,7 +357,7 @@ class PhysicsBackend:
                 self._driving -= 1
                 diffbot.allow_sleep(cid, bot.body, True)  # may sleep once at rest
                 continue
-            prog = dist * inv_speed + abs(err) * inv_turn  # controller.nominal_progress
+            prog = dist * inv_speed + abs(err) * inv_turn + bot.rest  # nominal_progress + path
             if prog < bot.best - PROGRESS_EPS:
                 bot.best, bot.best_t = prog, t
             elif t - bot.best_t > stall:
@@ -361,7 +375,10 @@ class PhysicsBackend:
         bot.mode, bot.turning, bot.pending = DRIVE, True, False
         self._driving += 1
         bot.factor = 1.0 if bot.profiled else float(self._world.factor_table[i, task.task_id])
-        bot.tx, bot.ty = task.x, task.y
+        bot.path = plan_leg(self._world.world, self._pose(i), task.x, task.y)
+        bot.wp = 0
+        bot.tx, bot.ty = bot.path[0]
+        bot.rest = path_remaining(bot.path, 0, 1.0 / self.gains.speed)
         bot.best, bot.best_t = math.inf, t
         diffbot.allow_sleep(self._cid, bot.body, False)  # awake while it drives
 
@@ -449,6 +466,8 @@ class PhysicsBackend:
         assert self._world is not None
         task = bot.queue[0]
         x, y, yaw = self._pose(robot)
+        if bot.mode == DRIVE and len(bot.path) > 1 and self._world.knows_map:
+            return path_time(x, y, yaw, bot.path[bot.wp:], task.dwell, self._world.motion)[0]
         return remaining_leg_time(x, y, yaw, task.x, task.y, task.dwell, self._world.motion,
                                   self.cfg.arrival_tolerance)
 
