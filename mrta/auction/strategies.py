@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from mrta.registry import lookup
+
 if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
     from mrta.learning.bank import LearnerBank
 
@@ -65,8 +67,4 @@ STRATEGY_NAMES = tuple(STRATEGIES)
 
 def make_strategy(name: str, true_factors: np.ndarray, bank: LearnerBank | None = None) -> Strategy:
     """The strategy called ``name``; KeyError listing valid names otherwise."""
-    try:
-        factory = STRATEGIES[name]
-    except KeyError:
-        raise KeyError(f"unknown strategy {name!r}; valid: {', '.join(STRATEGIES)}") from None
-    return factory(true_factors, bank)
+    return lookup(STRATEGIES, name, "strategy")(true_factors, bank)

@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from mrta.registry import lookup
+
 RewardFn = Callable[[float], float]
 
 
@@ -41,8 +43,4 @@ REWARD_SHAPE_NAMES = tuple(REWARD_SHAPES)
 
 def make_reward(shape: str, width: float) -> RewardFn:
     """The reward function ``shape`` with the given width."""
-    try:
-        factory = REWARD_SHAPES[shape]
-    except KeyError:
-        raise KeyError(f"unknown reward shape {shape!r}; valid: {', '.join(REWARD_SHAPES)}") from None
-    return factory(width)
+    return lookup(REWARD_SHAPES, shape, "reward shape")(width)

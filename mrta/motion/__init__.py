@@ -6,9 +6,11 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from mrta.motion.base import MotionBackend
+from mrta.registry import lookup
 
 if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
     from mrta.config import Config
+
 
 def _kinematic(cfg: Config) -> MotionBackend:
     from mrta.motion.kinematic import KinematicBackend
@@ -29,8 +31,4 @@ BACKEND_NAMES = tuple(BACKENDS)
 
 def make_backend(name: str, cfg: Config) -> MotionBackend:
     """The backend called ``name`` (see :data:`BACKENDS`); KeyError otherwise."""
-    try:
-        factory = BACKENDS[name]
-    except KeyError:
-        raise KeyError(f"unknown backend {name!r}; valid: {', '.join(BACKEND_NAMES)}") from None
-    return factory(cfg)
+    return lookup(BACKENDS, name, "backend")(cfg)
