@@ -8,6 +8,7 @@ numbers).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -15,6 +16,9 @@ import numpy as np
 from mrta.config import Config, RobotProfile
 from mrta.motion.base import Fault, MotionParams, Task, WorldSpec
 from mrta.motion.degradation import FactorChange, RobotSchedule
+from mrta.world import World, make_world
+
+MAX_REDRAWS = 10_000  # per point, before giving up on a crowded map
 
 
 @dataclass(frozen=True)
@@ -99,7 +103,8 @@ class Scenario:
     def world(self, cfg: Config, time_cap: float = float("inf")) -> WorldSpec:
         motion = MotionParams(cfg.robot.speed, cfg.robot.turn_rate, cfg.robot.count_rotation)
         return WorldSpec(self.initial_poses, self.factor_table, cfg.arena.size, motion,
-                         self.faults, time_cap, self.profiles, self.schedules, self.clock_offset)
+                         self.faults, time_cap, self.profiles, self.schedules, self.clock_offset,
+                         world=make_world(cfg), knows_map=cfg.robot.knows_map)
 
     def true_factor(self, robot: int, base: float, t: float) -> float:
         """Robot's mean factor at episode time ``t`` s (``base`` = its drawn f_i)."""
@@ -145,9 +150,49 @@ def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
     )
     noise = rng.normal(0.0, cfg.team.task_factor_sigma, size=(n, len(tasks)))
     table = np.ones((n, len(tasks)))
+    world = make_world(cfg)
+    if world is not None or cfg.physics.robot_collisions:  # after every draw above
+        poses, tasks = _respect_world(cfg, world, poses, tasks, rng)
     if team.physical:  # every robot runs its calibrated scalar (the physics ignores it)
         table *= team.true_factors[:, None]
         return Scenario(poses, tasks, table, faults, team.profiles, team_schedules(cfg, team))
     for i in team.poor:
         table[i] = np.maximum(team.true_factors[i] + noise[i], cfg.team.min_factor)
     return Scenario(poses, tasks, table, faults, schedules=team_schedules(cfg, team))
+
+
+def _respect_world(cfg: Config, world: World | None, poses: np.ndarray,
+                   tasks: tuple[Task, ...], rng: np.random.Generator
+                   ) -> tuple[np.ndarray, tuple[Task, ...]]:
+    """Redraw (after every other draw, so an empty arena's stream is untouched) start poses
+    and targets closer than ``arena.obstacles.clearance`` m to an obstacle, and start
+    positions closer than 2 ``robot.radius`` + ``arena.obstacles.margin`` m to an earlier
+    robot (so bodies never start overlapping). Deterministic in ``rng``."""
+    size = cfg.arena.size
+    spacing = 2.0 * cfg.robot.radius + cfg.arena.obstacles.margin
+
+    def ok(x: float, y: float) -> bool:
+        return world is None or world.allowed(x, y)
+
+    def draw(accept: object) -> tuple[float, float]:
+        for _ in range(MAX_REDRAWS):
+            x, y = (float(v) for v in rng.uniform(0.0, size, size=2))
+            if accept(x, y):  # type: ignore[operator]
+                return x, y
+        raise ValueError("cannot place a point clear of the obstacles: lower "
+                         "arena.obstacles.density or clearance")
+
+    poses = poses.copy()
+    for i in range(poses.shape[0]):
+        def free(x: float, y: float, i: int = i) -> bool:
+            return ok(x, y) and all(math.hypot(x - poses[k, 0], y - poses[k, 1]) >= spacing
+                                    for k in range(i))
+        if not free(float(poses[i, 0]), float(poses[i, 1])):
+            poses[i, 0], poses[i, 1] = draw(free)
+    out = []
+    for t in tasks:
+        if not ok(t.x, t.y):
+            x, y = draw(ok)
+            t = t._replace(x=x, y=y)
+        out.append(t)
+    return poses, tuple(out)

@@ -11,6 +11,7 @@ from mrta.auction.auctioneer import choose_winner, robots_in_range
 from mrta.auction.plan import Bid, RobotPlan
 from mrta.auction.strategies import Strategy
 from mrta.config import FAILED_AUCTIONEER_RULES
+from mrta.estimator import LegModel, leg_time
 from mrta.motion.base import MotionBackend, MotionParams, Task
 
 Outcome = tuple[int | None, list[int], dict[int, Bid], dict[int, float], dict[int, float],
@@ -25,16 +26,18 @@ class Allocation:
 
     comm_range: m (None = unlimited); insertion: ``append`` or ``cheapest``
     (:meth:`RobotPlan.bid`); failed_auctioneer: who auctions a task whose originator has
-    failed (``auction.failed_auctioneer``: ``last_position``, ``handover``, ``hold``).
+    failed (``auction.failed_auctioneer``: ``last_position``, ``handover``, ``hold``);
+    leg: how a robot prices one leg (the straight line, or the planned path on a map it
+    knows: :func:`~mrta.estimator.leg_model`).
     """
 
     def __init__(self, n_robots: int, motion: MotionParams, strategy: Strategy,
                  backend: MotionBackend, comm_range: float | None, insertion: str,
-                 failed_auctioneer: str = "last_position") -> None:
+                 failed_auctioneer: str = "last_position", leg: LegModel = leg_time) -> None:
         if failed_auctioneer not in FAILED_AUCTIONEER_RULES:
             raise KeyError(f"unknown failed_auctioneer rule {failed_auctioneer!r}; valid: "
                            f"{', '.join(FAILED_AUCTIONEER_RULES)}")
-        self.plans = [RobotPlan(motion) for _ in range(n_robots)]
+        self.plans = [RobotPlan(motion, leg) for _ in range(n_robots)]
         self.alive = [True] * n_robots
         self.strategy, self.backend = strategy, backend
         self.comm_range, self.insertion = comm_range, insertion
