@@ -96,7 +96,7 @@ def path_time(x: float, y: float, yaw: float, path: Sequence[tuple[float, float]
             continue
         bearing = math.atan2(dy, dx)
         drive += d
-        turn += abs((bearing - yaw + math.pi) % TWO_PI - math.pi)
+        turn += abs(wrap_angle(bearing - yaw))
         x, y, yaw = wx, wy, bearing
     t = drive / motion.speed + dwell
     if motion.count_rotation:
