@@ -8,17 +8,14 @@ import math
 import numpy as np
 import pytest
 from shapely import affinity
-from shapely.geometry import Polygon
 
-from mrta.config import config_from_dict
+from mrta.config import ObstacleShape, config_from_dict, replace
 from mrta.episode import run_episode
+from mrta.experiment.avoidance_study import FOOTPRINT
 from mrta.motion import make_backend
 from mrta.motion.avoidance import omni_to_diff
 from mrta.motion.base import Task
 from mrta.scenario import Scenario, Team
-
-# the diffbot footprint in its axle frame: chassis x in [-0.19, 0.11] m, wheels to |y| 0.145 m
-FOOTPRINT = Polygon([(-0.19, -0.145), (0.11, -0.145), (0.11, 0.145), (-0.19, 0.145)])
 
 
 def _cfg(avoidance: str, n: int, stall: float = 8.0):
@@ -83,13 +80,8 @@ def test_orca_keeps_chassis_apart_on_crossing_paths() -> None:
     assert res_none.robot_failures >= 2 and {w for _, w, _ in watch_none.failures} == {"stall"}
 
 
-def test_blocked_shared_target_ends_in_stall_and_reauction() -> None:
-    # robot 1 dwells 60 s on the point robot 0 must reach; ORCA keeps robot 0 away, so it
-    # stalls, fails, and its task goes to robot 1 (the only one left)
-    cfg = _cfg("orca", 2, stall=3.0)
-    poses = np.array([[2.0, 6.0, 0.0], [5.8, 6.0, 0.0]])
-    tasks = (Task(0, 1, 6.0, 6.0, 60.0, 0.1), Task(1, 0, 6.0, 6.0, 1.0, 1.0))
-    scenario = Scenario(poses, tasks, np.ones((2, 2)))
+def _two_robot_episode(cfg, poses, tasks):
+    scenario = Scenario(np.array(poses), tasks, np.ones((2, len(tasks))))
     watch = _Watch()
     backend = make_backend("physics", cfg)
     try:
@@ -97,10 +89,38 @@ def test_blocked_shared_target_ends_in_stall_and_reauction() -> None:
                           observers=[watch])
     finally:
         backend.close()
-    assert res.assignments[0] == 1  # robot 1 sits on the point (it won the first auction)
+    return res, watch
+
+
+def test_deadlock_in_a_doorway_ends_in_stall_and_reauction() -> None:
+    # two walls leave a 1.2 m doorway at y = 6; robot 1 dwells 60 s in it; robot 0 must pass
+    # through to reach (10, 6): ORCA will not let it squeeze by, so it stalls, fails, and its
+    # task goes to robot 1, which drives there after its dwell
+    walls = [{"kind": "box", "x": 6.0, "y": 9.3, "length": 1.0, "width": 5.4},
+             {"kind": "box", "x": 6.0, "y": 2.7, "length": 1.0, "width": 5.4}]
+    cfg = replace(_cfg("orca", 2, stall=3.0), **{"arena.obstacles.shapes": [
+        ObstacleShape(**w) for w in walls]})
+    poses = [[2.0, 6.0, 0.0], [5.8, 6.0, 0.0]]
+    tasks = (Task(0, 1, 6.0, 6.0, 60.0, 0.1), Task(1, 0, 10.0, 6.0, 1.0, 1.0))
+    res, watch = _two_robot_episode(cfg, poses, tasks)
+    assert res.assignments[0] == 1  # robot 1 sits in the doorway (it won the first auction)
     assert watch.failures == [(0, "stall", (1,))]
     assert res.reauctions == 1 and res.assignments[1] == 1
     assert res.tasks_completed == 2 and res.tasks_failed == 0
+    assert watch.gap > 0.05
+
+
+def test_target_occupied_by_a_dwelling_robot_is_observed_from_beside_it() -> None:
+    # robot 1 dwells 60 s on the point robot 0 must reach: ORCA keeps robot 0 off it, and
+    # robot 0 counts as arrived beside the occupant instead of stalling
+    cfg = _cfg("orca", 2, stall=3.0)
+    poses = [[2.0, 6.0, 0.0], [5.8, 6.0, 0.0]]
+    tasks = (Task(0, 1, 6.0, 6.0, 60.0, 0.1), Task(1, 0, 6.0, 6.0, 1.0, 1.0))
+    res, watch = _two_robot_episode(cfg, poses, tasks)
+    assert res.assignments == {0: 1, 1: 0}
+    assert watch.failures == [] and res.tasks_completed == 2
+    done = {c.task_id: c for c in res.completions}
+    assert done[1].time < 20.0  # long before robot 1's dwell ends (60 s)
     assert watch.gap > 0.05
 
 
@@ -114,3 +134,12 @@ def test_blocked_shared_target_ends_in_stall_and_reauction() -> None:
 def test_omni_to_diff(vx: float, vy: float, yaw: float, v: float, w: float) -> None:
     got = omni_to_diff(vx, vy, yaw, w_max=1.5, guarantee_time=0.25)
     assert got == pytest.approx((v, w), abs=1e-9)
+
+
+def test_study_gap_measures_footprint_distance() -> None:
+    from mrta.experiment.avoidance_study import least_gap
+
+    poses = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 3.0, math.pi / 2]])
+    assert least_gap(poses) == pytest.approx(1.0 - 0.30, abs=1e-9)  # 0.11 -> 0.81
+    poses[1] = [0.2, 0.0, math.pi]  # overlapping
+    assert least_gap(poses) == 0.0

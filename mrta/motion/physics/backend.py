@@ -358,7 +358,8 @@ class PhysicsBackend:
                 bot.rest = path_remaining(bot.path, bot.wp, inv_speed)
                 left, right, bot.turning, dist, err = control(
                     x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
-            if dist <= tol:
+            if dist <= tol or (yielding is not None and bot.wp + 1 == len(bot.path)
+                               and yielding.occupied(i, bot.tx, bot.ty, dist, tol)):
                 bot.mode, bot.pending, bot.t_arrival = WAIT, True, t
                 bot.wait_until = t + bot.queue[0].dwell * bot.factor
                 self._send(bot, 0.0, 0.0)

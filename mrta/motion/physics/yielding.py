@@ -7,6 +7,11 @@ its command by the ORCA velocity (:mod:`mrta.motion.avoidance`) toward its curre
 mapped to (v, omega) and then to wheel speeds under the same limits as the controller.
 Robots alone keep the controller's command, so an uncrowded robot drives exactly as
 without avoidance. ORCA runs at the control rate, only while some robot is crowded.
+
+A target occupied by another robot's body (one standing, dwelling or dead within two agent
+radii of it) cannot be reached within the arrival tolerance while ORCA keeps the robots
+apart: :meth:`Yielding.occupied` then counts the leg as arrived within two agent radii plus
+the tolerance (the robot observes from beside the occupant) instead of stalling.
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ class Yielding:
         self.orca = OrcaAvoidance(len(self.bodies), gains.speed, control_dt, obstacles, params)
         self.params = params
         self.engaged = [False] * len(self.bodies)  # per robot: ORCA drove it last update
+        self.xy: list[tuple[float, float]] = []  # positions at the last update, m
         self.updates = 0  # ORCA steps taken (for benchmarks)
 
     def apply(self, commands: dict[int, Command], targets: dict[int, tuple[float, float, float]]
@@ -61,6 +67,7 @@ class Yielding:
             poses.append((pos[0] - c * self.ox + s * self.oy, pos[1] - s * self.ox - c * self.oy,
                           yaw))
         xy = [(x, y) for x, y, _ in poses]
+        self.xy = xy
         active = [i in commands for i in range(len(self.bodies))]
         crowded = self.orca.crowded(xy, active)
         left_orca = [i for i, was in enumerate(self.engaged) if was and not crowded[i]]
@@ -93,3 +100,16 @@ class Yielding:
             out[i] = unicycle_to_wheels(min(v, g.speed / f), w, self.geom,
                                         self.geom.max_wheel_speed / f)
         return out, left_orca
+
+    def occupied(self, robot: int, tx: float, ty: float, dist: float, tol: float) -> bool:
+        """True when ``robot``, ``dist`` m from its final target (tx, ty), is within two
+        agent radii plus ``tol`` of it and another robot stands within two agent radii of
+        the target (positions of the last update)."""
+        reach = 2.0 * self.params.radius
+        if dist > reach + tol or not self.xy:
+            return False
+        r2 = reach * reach
+        for j, (x, y) in enumerate(self.xy):
+            if j != robot and (x - tx) ** 2 + (y - ty) ** 2 < r2:
+                return True
+        return False
