@@ -68,3 +68,14 @@ def test_dead_zone_bounds_and_what_moves() -> None:
     assert _noise_free(2.0, False, theta0=hi - 0.02, n=30)[-1] == hi - 0.02
     # the zone is about eps wide: it grows with eps
     assert np.diff([np.subtract(*dead_zone_exact(2.0, e)[::-1]) for e in (0.1, 0.3, 0.5, 1.0)]).min() > 0
+
+
+@pytest.mark.parametrize(("sharing", "all_within"), [("gossip", True), ("none", False)])
+def test_per_auctioneer_learners_need_sharing_to_report_every_factor(sharing: str,
+                                                                     all_within: bool) -> None:
+    """mu 3, 4 poor, 1000 auctions: per-auctioneer learners alone leave some robot's
+    evidence-weighted factor more than 10 % off; with gossip over the comm graph every
+    robot's reported factor is within 10 % of f_i."""
+    cfg = replace(Config(), **{"learning.scope": "per_auctioneer", "learning.sharing": sharing})
+    lf = learning_phase(cfg, Cell(3.0, 4))
+    assert all(_within(lf.true_factors, lf.team_view)) is all_within, (lf.true_factors, lf.team_view)
