@@ -17,8 +17,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-from mrta.config import ChangeDetectionConfig
+from mrta.registry import lookup
+
+if TYPE_CHECKING:
+    from mrta.config import ChangeDetectionConfig
 
 
 class Cusum:
@@ -50,18 +54,15 @@ class Cusum:
         return math.exp(sum(run) / len(run)), len(run)
 
 
-DetectorFactory = Callable[[ChangeDetectionConfig], Cusum | None]
+DetectorFactory = Callable[["ChangeDetectionConfig"], "Cusum | None"]
 
 DETECTORS: dict[str, DetectorFactory] = {
     "none": lambda cfg: None,
     "cusum": lambda cfg: Cusum(cfg.slack, cfg.threshold),
 }
+DETECTOR_NAMES = tuple(DETECTORS)
 
 
 def make_detector(cfg: ChangeDetectionConfig) -> Cusum | None:
     """The detector ``cfg.method`` (None for ``none``); KeyError for an unknown name."""
-    try:
-        factory = DETECTORS[cfg.method]
-    except KeyError:
-        raise KeyError(f"unknown change detector {cfg.method!r}; valid: {', '.join(DETECTORS)}") from None
-    return factory(cfg)
+    return lookup(DETECTORS, cfg.method, "change detector")(cfg)

@@ -26,13 +26,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from mrta.config import LearningConfig
 from mrta.learning.pgrl import CostFactorLearner
 from mrta.learning.rewards import make_reward
+from mrta.registry import lookup
+
+if TYPE_CHECKING:
+    from mrta.config import LearningConfig
 
 
 class Learner(Protocol):
@@ -169,7 +172,7 @@ class BayesLogNormal(_Clipped):
         self.theta = math.exp(self._m)
 
 
-LearnerFactory = Callable[[LearningConfig, float, float, np.random.Generator, float], Learner]
+LearnerFactory = Callable[["LearningConfig", float, float, np.random.Generator, float], Learner]
 
 
 def _pgrl(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
@@ -201,6 +204,7 @@ LEARNERS: dict[str, LearnerFactory] = {
     "ewma": _ewma,
     "bayes": _bayes,
 }
+LEARNER_NAMES = tuple(LEARNERS)
 
 
 def make_learner(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
@@ -208,8 +212,4 @@ def make_learner(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.ran
     """The learner ``cfg.learner`` starting at ``theta0``; ``epsilon`` is PGRL's
     perturbation; ``evidence0`` is how many observations theta0 counts as. KeyError
     listing the valid names for an unknown learner."""
-    try:
-        factory = LEARNERS[cfg.learner]
-    except KeyError:
-        raise KeyError(f"unknown learner {cfg.learner!r}; valid: {', '.join(LEARNERS)}") from None
-    return factory(cfg, theta0, epsilon, rng, float(evidence0))
+    return lookup(LEARNERS, cfg.learner, "learner")(cfg, theta0, epsilon, rng, float(evidence0))

@@ -11,6 +11,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import NamedTuple
 
+DEGRADATION_KINDS = ("step", "ramp", "recovery")
+
 
 class FactorChange(NamedTuple):
     """kind: ``step`` (to ``to`` at ``start``), ``ramp`` (linearly to ``to`` over

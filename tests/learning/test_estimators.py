@@ -15,9 +15,14 @@ from mrta.motion.degradation import FactorChange, factor_at
 from mrta.rng import generator
 
 
-def test_registries_match_the_config_choices() -> None:
-    assert tuple(LEARNERS) == LEARNER_NAMES and tuple(DETECTORS) == CHANGE_DETECTORS
-    with pytest.raises(KeyError, match="valid: pgrl"):
+def test_every_configurable_learner_and_detector_builds_what_it_names() -> None:
+    for name in LEARNER_NAMES:
+        lr = make_learner(replace(LearningConfig(), learner=name), 1.0, 0.5, generator(0, "x"))
+        assert lr.name == name and lr.theta == 1.0
+    assert set(DETECTORS) == set(CHANGE_DETECTORS) == {"none", "cusum"}
+    assert isinstance(DETECTORS["cusum"](replace(LearningConfig()).change_detection), Cusum)
+    assert DETECTORS["none"](LearningConfig().change_detection) is None
+    with pytest.raises(KeyError, match="unknown learner 'nope'; valid: pgrl"):
         make_learner(replace(LearningConfig(), learner="nope"), 1.0, 0.5, generator(0, "x"))
 
 
