@@ -283,7 +283,7 @@ class RerunRecorder(EpisodeObserver):
 
     def _write(self, hi: float) -> None:
         self._hi = hi
-        for part in writers.PARTS + series.PARTS:
+        for part in series.PARTS[:1] + writers.PARTS + series.PARTS[1:]:  # card first
             try:
                 part(self)
             except Exception:  # keep the other parts; the file must still be finalised

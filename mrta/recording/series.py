@@ -87,8 +87,9 @@ def write_events(r: RerunRecorder) -> None:
         if a.winner is None:
             rows.append((a.time, len(rows), "WARN", f"{re}T{a.task.task_id}: no robot in range, task lost"))
             continue
-        others = sorted((b, k) for k, b in a.adjusted_bids.items() if k != a.winner)
-        runner = f", next R{others[0][1]} {others[0][0]:.0f} s" if others else ", sole bidder"
+        w = a.winner
+        nxt = min(((b, k) for k, b in a.adjusted_bids.items() if k != w), default=None)
+        runner = f", next R{nxt[1]} {nxt[0]:.0f} s" if nxt else ", sole bidder"
         rows.append((a.time, len(rows), "INFO",
                      f"{re}T{a.task.task_id} -> R{a.winner}: {a.adjusted_bids[a.winner]:.0f} s "
                      f"(raw {a.raw_bids[a.winner]:.0f} s{runner}; {len(a.bidders)} bids, by R{a.auctioneer})"))
@@ -149,4 +150,4 @@ def write_episode(r: RerunRecorder) -> None:
 
 
 PARTS: tuple[Callable[[RerunRecorder], None], ...] = (
-    write_metrics, write_speeds, write_events, write_episode)
+    write_episode, write_metrics, write_speeds, write_events)
