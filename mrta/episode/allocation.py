@@ -5,16 +5,20 @@ robots are alive; knows nothing of costs, rewards or observers.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from mrta.auction.auctioneer import choose_winner, robots_in_range
 from mrta.auction.plan import Bid, RobotPlan
+from mrta.auction.range_index import RangeIndex
 from mrta.auction.strategies import Strategy
 from mrta.motion.base import MotionBackend, MotionParams, Task
 
+Pose = tuple[float, float, float]
 Outcome = tuple[list[int], dict[int, Bid], dict[int, float], dict[int, float], int | None,
-                list[tuple[float, float, float]]]
+                Mapping[int, Pose] | list[Pose]]
 """One offer (a plain tuple: this is the hot path): the bidders (id order), their bids,
-raw and adjusted bids (s) by robot, the winner (None: nobody alive in range) and the pose
-list the bids used."""
+raw and adjusted bids (s) by robot, the winner (None: nobody alive in range) and the poses
+the bids used (indexable by robot id: at least every bidder's)."""
 
 
 class Allocation:
@@ -31,6 +35,11 @@ class Allocation:
         self.strategy, self.backend = strategy, backend
         self.comm_range, self.insertion = comm_range, insertion
         self.auctions = 0
+        # a backend that bounds its robots' speed and gives single poses gets a range index
+        bound = getattr(backend, "speed_bound", lambda: None)()
+        self.index = (RangeIndex(comm_range, bound) if comm_range is not None
+                      and bound is not None and hasattr(backend, "pose")
+                      and strategy.cooperative else None)
 
     def offer(self, task: Task) -> Outcome:
         """Auction ``task`` (or hand it to its originator under no_cooperation): every robot
@@ -38,13 +47,21 @@ class Allocation:
         adjusted bid wins (:func:`choose_winner`). Changes no task list."""
         origin = task.origin
         backend = self.backend
-        poses = backend.pose_list()
         cooperative = self.strategy.cooperative
-        if cooperative:
+        poses: Mapping[int, Pose] | list[Pose]
+        if self.index is not None:
+            bidders, poses = self.index.in_range(origin, backend.time, self.alive,
+                                                 backend.pose,  # type: ignore[attr-defined]
+                                                 backend.pose_list)
+            self.auctions += 1
+        elif cooperative:
+            poses = backend.pose_list()
             bidders = robots_in_range(origin, poses, self.alive, self.comm_range)
             self.auctions += 1
         else:
             bidders = [origin] if self.alive[origin] else []
+            poses = {origin: backend.pose(origin)} if hasattr(backend, "pose") \
+                else backend.pose_list()
         plans, insertion = self.plans, self.insertion
         bids: dict[int, Bid] = {}
         raw: dict[int, float] = {}
@@ -59,7 +76,7 @@ class Allocation:
             winner, adjusted = (bidders[0] if bidders else None), raw
         return bidders, bids, raw, adjusted, winner, poses
 
-    def assign(self, task: Task, robot: int, bid: Bid, pose: tuple[float, float, float]) -> bool:
+    def assign(self, task: Task, robot: int, bid: Bid, pose: Pose) -> bool:
         """Put ``task`` on ``robot``'s list at the bid's position and hand it to the
         backend; returns whether the list was empty before."""
         plan = self.plans[robot]

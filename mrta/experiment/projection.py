@@ -91,13 +91,28 @@ def project_experiment(cfg: Config, runs: int | None = None, workers: int | None
     per_job: dict[tuple[tuple[float, int], str], list[dict[str, Any]]] = defaultdict(list)
     for m in measured:
         per_job[(tuple(m["cell"]), m["what"])].append(m)
-    scale = cfg.learning.learning_auctions
-    total_tasks = len(grid) * len(strategies) * runs
-    chunk = chunk_size(cfg, total_tasks, workers)
     out: dict[str, Any] = {"experiment": source or cfg.name, "backend": cfg.backend,
                            "runs": runs, "workers": workers, "cells": len(grid),
                            "strategies": strategies, "episodes_sampled": len(measured),
-                           "sample_wall_s": sample_wall}
+                           "sample_wall_s": sample_wall, **_project(cfg, per_job, runs, workers)}
+    out["projected_wall_s_by_runs"] = {
+        str(n): _project(cfg, per_job, n, workers)["projected_wall_s"]
+        for n in sorted({1, 10, 100, runs, cfg.experiment.runs})}
+    hours = out["projected_wall_s"] / 3600.0
+    out["advice"] = (f"about {hours:.1f} h on {workers} local worker(s)"
+                     + ("; consider --executor ray on more cores" if hours > RAY_ADVICE_H else ""))
+    log.info("projection of %s: %.0f s wall (%.0f s from cpu), %.2f core-hours", out["experiment"],
+             out["projected_wall_s"], out["projected_wall_s_cpu"], out["core_hours"])
+    return out
+
+
+def _project(cfg: Config, per_job: dict[tuple[tuple[float, int], str], list[dict[str, Any]]],
+             runs: int, workers: int) -> dict[str, Any]:
+    """Replay the sweep at ``runs`` runs per cell and strategy with the sampled durations."""
+    grid, strategies = cells(cfg), list(cfg.experiment.strategies)
+    scale = cfg.learning.learning_auctions
+    chunk = chunk_size(cfg, len(grid) * len(strategies) * runs, workers)
+    out: dict[str, Any] = {}
     for key in ("wall_s", "cpu_s"):
         learn = []
         for c in grid:
@@ -109,6 +124,8 @@ def project_experiment(cfg: Config, runs: int | None = None, workers: int | None
                 mean = statistics.fmean(m[key] for m in per_job[((c.mu, c.n_poor), s)])
                 evals += [mean * min(chunk, runs - i) for i in range(0, runs, chunk)]
         wall = schedule(learn, workers) + schedule(evals, workers)
+        if not math.isfinite(wall):  # pragma: no cover - defensive
+            raise RuntimeError("projection failed: a sampled episode took no finite time")
         if key == "wall_s":
             out["projected_wall_s"] = wall
             out["learning_s_per_cell"] = statistics.fmean(learn)
@@ -118,11 +135,4 @@ def project_experiment(cfg: Config, runs: int | None = None, workers: int | None
         else:
             out["projected_wall_s_cpu"] = wall
             out["core_hours"] = (sum(learn) + sum(evals)) / 3600.0
-    hours = out["projected_wall_s"] / 3600.0
-    out["advice"] = (f"about {hours:.1f} h on {workers} local worker(s)"
-                     + ("; consider --executor ray on more cores" if hours > RAY_ADVICE_H else ""))
-    log.info("projection of %s: %.0f s wall (%.0f s from cpu), %.2f core-hours", out["experiment"],
-             out["projected_wall_s"], out["projected_wall_s_cpu"], out["core_hours"])
-    if not math.isfinite(out["projected_wall_s"]):  # pragma: no cover - defensive
-        raise RuntimeError("projection failed: a sampled episode took no finite time")
     return out

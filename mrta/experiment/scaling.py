@@ -2,9 +2,12 @@
 
 Every point is one ``policy_learner`` evaluation episode (online learner active, theta
 starting at ``learning.initial_theta``; half the team poor with mu = 2) on one core, the
-rest of the config as given (arena and comm range fixed, so bigger teams are denser).
-Series:
-  kinematic, robots 6..100, ``tasks.per_robot`` as configured;
+rest of the config as given. Series:
+  constant_density: kinematic, robots 10..1,000, 50 tasks each, the arena's area
+    proportional to the team (the configured 6-robot arena's density) and the comm range
+    as configured, so each auction reaches about as many robots at every size;
+  kinematic, robots 6..100, ``tasks.per_robot`` as configured (arena and comm range
+    fixed, so bigger teams are denser);
   kinematic, 6 robots, tasks per robot 50..1000;
   physics, robots 6..50, 2 tasks per robot (short episodes: ~150 s simulated).
 Growth order = least-squares slope of log(wall time) against log(size).
@@ -30,6 +33,9 @@ from mrta.motion import make_backend
 
 log = logging.getLogger(__name__)
 
+DENSITY_TEAM_SIZES = (10, 20, 50, 100, 200, 500, 1000)
+DENSITY_TASKS_EACH = 50
+DENSITY_BASE_ROBOTS = 6  # the arena of the config holds this many robots
 TEAM_SIZES = (6, 12, 25, 50, 100)
 TASKS_PER_ROBOT = (50, 100, 200, 500, 1000)
 PHYSICS_TEAM_SIZES = (6, 12, 25, 50)
@@ -80,12 +86,42 @@ def _series(cfg: Config, backend: str, vary: str, sizes: Sequence[int], note: st
         log.info("scaling %s %s=%d: %.3f s wall, %.3f s cpu, %d tasks", backend, vary, size,
                  p["wall_s"], p["cpu_s"], p["tasks"])
         points.append(p)
-    return {"backend": backend, "vary": vary, "note": note, "points": points,
-            "slope": growth_order(sizes, [p["wall_s"] for p in points]),
+    slope = growth_order(sizes, [p["wall_s"] for p in points])
+    for p in points:  # the output contract's names
+        p["n_robots"] = p["size"] if vary == "n_robots" else cfg.team.n_robots
+        p["tasks_each"] = p["size"] if vary != "n_robots" else fixed.get(
+            "tasks.per_robot", cfg.tasks.per_robot)
+        p["seconds"] = p["wall_s"]
+    return {"name": f"{backend}_{vary}", "exponent": slope, "backend": backend, "vary": vary,
+            "note": note, "points": points, "slope": slope,
             "slope_cpu": growth_order(sizes, [p["cpu_s"] for p in points])}
 
 
+def density_series(cfg: Config, sizes: Sequence[int] = DENSITY_TEAM_SIZES,
+                   tasks_each: int = DENSITY_TASKS_EACH, reps: int = 1) -> dict[str, Any]:
+    """The constant_density series: arena side = size * sqrt(n / DENSITY_BASE_ROBOTS) m."""
+    points = []
+    for n in sizes:
+        side = cfg.arena.size * math.sqrt(n / DENSITY_BASE_ROBOTS)
+        c = replace(cfg, backend="kinematic", **{"team.n_robots": n, "tasks.per_robot": tasks_each,
+                                                 "arena.size": side})
+        p = {"size": n, "n_robots": n, "tasks_each": tasks_each, "arena_m": side,
+             **time_episode(c, reps=reps, budget_s=0.0)}
+        p["seconds"] = p["wall_s"]
+        log.info("scaling constant density n=%d (%.0f m arena): %.3f s wall, %.3f s cpu", n,
+                 side, p["wall_s"], p["cpu_s"])
+        points.append(p)
+    return {"name": "constant_density", "backend": "kinematic", "vary": "n_robots",
+            "note": f"{tasks_each} tasks/robot, arena area proportional to the team "
+                    f"({cfg.arena.size:g} m for {DENSITY_BASE_ROBOTS} robots), comm range "
+                    f"{cfg.auction.comm_range} m",
+            "exponent": (slope := growth_order(sizes, [p["wall_s"] for p in points])),
+            "slope": slope, "slope_cpu": growth_order(sizes, [p["cpu_s"] for p in points]),
+            "points": points}
+
+
 def scaling_bench(cfg: Config, out: Path | None = Path("results/bench"),
+                  density_sizes: Sequence[int] = DENSITY_TEAM_SIZES,
                   team_sizes: Sequence[int] = TEAM_SIZES,
                   tasks_per_robot: Sequence[int] = TASKS_PER_ROBOT,
                   physics_team_sizes: Sequence[int] = PHYSICS_TEAM_SIZES) -> dict[str, Any]:
@@ -95,6 +131,8 @@ def scaling_bench(cfg: Config, out: Path | None = Path("results/bench"),
     t0 = time.perf_counter()
     base = replace(cfg, **{"team.n_robots": 6})
     series = []
+    if density_sizes:
+        series.append(density_series(base, density_sizes))
     if team_sizes:
         series.append(_series(base, "kinematic", "n_robots", team_sizes,
                               f"{cfg.tasks.per_robot} tasks/robot", reps=3))

@@ -7,6 +7,7 @@ with factor f takes f times as long. No fixed time step: a leg is advanced analy
 
 from __future__ import annotations
 
+import heapq
 import math
 from dataclasses import dataclass
 
@@ -33,17 +34,23 @@ class _Leg:
 
 
 class _Robot:
-    __slots__ = ("x", "y", "yaw", "queue", "leg", "alive")
+    __slots__ = ("x", "y", "yaw", "queue", "leg", "alive", "legs")
 
     def __init__(self, x: float, y: float, yaw: float) -> None:
         self.x, self.y, self.yaw = x, y, yaw
         self.queue: list[Task] = []
         self.leg: _Leg | None = None
         self.alive = True
+        self.legs = 0  # legs started: tells a heap entry of the leg under way from stale ones
 
 
 class KinematicBackend:
-    """Analytic unicycle model behind the :class:`~mrta.motion.base.MotionBackend` protocol."""
+    """Analytic unicycle model behind the :class:`~mrta.motion.base.MotionBackend` protocol.
+
+    Leg ends wait in a heap, so advancing costs O(log n) per completion, not a scan of the
+    team; :meth:`pose` and :meth:`speed_bound` let the auction's range index
+    (:mod:`mrta.auction.range_index`) avoid asking every robot for its pose.
+    """
 
     name = "kinematic"
 
@@ -53,6 +60,9 @@ class KinematicBackend:
         self._world: WorldSpec | None = None
         self._faults: list = []
         self._schedules: dict[int, RobotSchedule] = {}
+        self._ends: list[tuple[float, int, int]] = []  # heap of (leg end s, robot, leg number)
+        self._busy = 0  # robots with a leg under way
+        self._speed_bound: float | None = None
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -61,6 +71,9 @@ class KinematicBackend:
         self._robots = [_Robot(float(p[0]), float(p[1]), float(p[2])) for p in world.initial_poses]
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self._schedules = {s.robot: s for s in world.schedules}
+        self._ends = []
+        self._busy = 0
+        self._speed_bound = None
 
     def close(self) -> None:
         self._robots = []
@@ -94,24 +107,31 @@ class KinematicBackend:
         t1 = t0 + f * turn
         t2 = t1 + f * dist / m.speed
         t3 = t2 + f * task.dwell
+        if r.leg is None:
+            self._busy += 1
         r.leg = _Leg(t0, t1, t2, t3, r.x, r.y, r.yaw, bearing, f)
+        r.legs += 1
+        heapq.heappush(self._ends, (t3, robot, r.legs))
 
     # -- simulation -------------------------------------------------------------------
     def advance_to(self, t: float) -> list[Event]:
         fault = self._faults[0] if self._faults and self._faults[0].time <= t else None
         target = fault.time if fault is not None else t
         events: list[Event] = []
-        for i, r in enumerate(self._robots):
-            while r.leg is not None and r.leg.t_end <= target:
-                leg = r.leg
-                task = r.queue.pop(0)
-                r.x, r.y, r.yaw = task.x, task.y, leg.bearing
-                events.append(Completion(leg.t_end, i, task.task_id))
-                r.leg = None
-                if r.queue:
-                    self._start_leg(i, leg.t_end)
-        if len(events) > 1:
-            events.sort(key=lambda e: (e.time, e.robot))
+        ends, robots = self._ends, self._robots
+        while ends and ends[0][0] <= target:  # (time, robot) order, as the events are sorted
+            _, i, number = heapq.heappop(ends)
+            r = robots[i]
+            if r.leg is None or r.legs != number:  # the robot failed since
+                continue
+            leg = r.leg
+            task = r.queue.pop(0)
+            r.x, r.y, r.yaw = task.x, task.y, leg.bearing
+            events.append(Completion(leg.t_end, i, task.task_id))
+            r.leg = None
+            self._busy -= 1
+            if r.queue:
+                self._start_leg(i, leg.t_end)
         self.time = max(self.time, target)
         if fault is not None:
             self._faults.pop(0)
@@ -133,6 +153,8 @@ class KinematicBackend:
         r.x, r.y, r.yaw = x, y, yaw
         lost = tuple(task.task_id for task in r.queue)
         r.queue.clear()
+        if r.leg is not None:
+            self._busy -= 1
         r.leg = None
         r.alive = False
         return Failure(self.time, robot, reason, lost)
@@ -154,6 +176,21 @@ class KinematicBackend:
             return leg.x0 + s * (task.x - leg.x0), leg.y0 + s * (task.y - leg.y0), leg.bearing
         return task.x, task.y, leg.bearing
 
+    def pose(self, robot: int) -> tuple[float, float, float]:
+        """Current (x m, y m, yaw rad) of one robot."""
+        return self._pose(self._robots[robot], self.time)
+
+    def speed_bound(self) -> float | None:
+        """No robot moves faster than this (m/s): the nominal speed over the smallest
+        factor of the world; None with factor schedules (no bound is kept for them)."""
+        if self._schedules or self._world is None:
+            return None
+        if self._speed_bound is None:
+            table = self._world.factor_table
+            low = float(np.min(table)) if table.size else 1.0
+            self._speed_bound = self._world.motion.speed / low if low > 0 else math.inf
+        return self._speed_bound
+
     def pose_list(self) -> list[tuple[float, float, float]]:
         t = self.time
         return [self._pose(r, t) for r in self._robots]
@@ -172,11 +209,14 @@ class KinematicBackend:
         return left / leg.factor if left > 0.0 else 0.0
 
     def is_idle(self) -> bool:
-        return all(r.leg is None for r in self._robots)
+        return self._busy == 0
 
     def next_event_time(self) -> float:
         """Earliest pending leg end or fault (s); inf when nothing is pending."""
-        ends = [r.leg.t_end for r in self._robots if r.leg is not None]
+        ends, robots = self._ends, self._robots
+        while ends and (robots[ends[0][1]].leg is None or robots[ends[0][1]].legs != ends[0][2]):
+            heapq.heappop(ends)  # stale: that robot failed
+        t = ends[0][0] if ends else math.inf
         if self._faults:
-            ends.append(self._faults[0].time)
-        return min(ends, default=math.inf)
+            t = min(t, self._faults[0].time)
+        return t
