@@ -143,11 +143,15 @@ def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
         Task(tid, i, float(targets[i, j, 0]), float(targets[i, j, 1]), cfg.tasks.dwell, t)
         for tid, (t, i, j) in enumerate(entries)
     )
-    noise = rng.normal(0.0, cfg.team.task_factor_sigma, size=(n, len(tasks)))
     table = np.ones((n, len(tasks)))
     if team.physical:  # every robot runs its calibrated scalar (the physics ignores it)
         table *= team.true_factors[:, None]
         return Scenario(poses, tasks, table, faults, team.profiles, team_schedules(cfg, team))
-    for i in team.poor:
-        table[i] = np.maximum(team.true_factors[i] + noise[i], cfg.team.min_factor)
+    # the noise of row i is the i-th block of len(tasks) draws (the same stream as one
+    # (n, n_tasks) draw); rows after the last poor robot are never used, so never drawn
+    poor = set(team.poor)
+    for i in range(max(poor, default=-1) + 1):
+        noise = rng.normal(0.0, cfg.team.task_factor_sigma, size=len(tasks))
+        if i in poor:
+            table[i] = np.maximum(team.true_factors[i] + noise, cfg.team.min_factor)
     return Scenario(poses, tasks, table, faults, schedules=team_schedules(cfg, team))

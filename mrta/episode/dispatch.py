@@ -2,7 +2,9 @@
 
 The engine calls the composite unconditionally, once per step (:meth:`offered`,
 :meth:`completed`); values that cost something to compute (a learner's team view, the team
-cost, an auction record) are only computed when at least one observer listens.
+cost, an auction record) are only computed when at least one observer listens, and
+on_theta / on_score only reach the observers that implement them (a learning phase's
+theta trace pays for no team cost).
 """
 
 from __future__ import annotations
@@ -19,6 +21,12 @@ from mrta.observers import EpisodeObserver
 from mrta.records import AuctionRecord, CompletionRecord, EpisodeResult, EpisodeStart
 
 
+def _overrides(observer: EpisodeObserver, hook: str) -> bool:
+    """True when ``observer`` implements ``hook`` (not the base class's no-op); a
+    composite counts as overriding every hook."""
+    return getattr(type(observer), hook) is not getattr(EpisodeObserver, hook)
+
+
 class CompositeObserver(EpisodeObserver):
     """Every hook calls the same hook of each observer, in the order given.
 
@@ -27,6 +35,9 @@ class CompositeObserver(EpisodeObserver):
 
     def __init__(self, observers: Sequence[EpisodeObserver]) -> None:
         self.observers = list(observers)
+        # hooks whose arguments cost something: only observers that override them hear them
+        self._theta = [o for o in self.observers if _overrides(o, "on_theta")]
+        self._score = [o for o in self.observers if _overrides(o, "on_score")]
         dts = [o.pose_sample_dt for o in self.observers if o.pose_sample_dt]
         self.pose_sample_dt = min(dts) if dts else None
 
@@ -96,8 +107,13 @@ class CompositeObserver(EpisodeObserver):
         if not self.observers:
             return
         t, robot = record.time, record.robot
-        if updated is not None:
-            self.on_theta(t, robot, float(updated.team_view()[robot]))
+        if updated is not None and self._theta:
+            theta = updated.robot_view(robot)
+            for o in self._theta:
+                o.on_theta(t, robot, theta)
         self.on_completion(record)
-        self.on_score(t, ledger.total_cost(t), ledger.total_reward)
+        if self._score:
+            cost, reward = ledger.total_cost(t), ledger.total_reward
+            for o in self._score:
+                o.on_score(t, cost, reward)
         self.on_queue(t, robot, queue_length)

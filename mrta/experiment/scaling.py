@@ -10,7 +10,10 @@ rest of the config as given. Series:
     fixed, so bigger teams are denser);
   kinematic, 6 robots, tasks per robot 50..1000;
   physics, robots 6..50, 2 tasks per robot (short episodes: ~150 s simulated).
-Growth order = least-squares slope of log(wall time) against log(size).
+Growth order = least-squares slope of log(time) against log(size). In the output
+contract (``name``, ``exponent``, points of ``n_robots``, ``tasks_each``, ``seconds``),
+``seconds`` are CPU seconds of the one process (time on one core, robust to a shared
+machine) and ``exponent`` is fitted to them; ``wall_s`` and ``slope`` (wall) are kept.
 """
 
 from __future__ import annotations
@@ -91,8 +94,9 @@ def _series(cfg: Config, backend: str, vary: str, sizes: Sequence[int], note: st
         p["n_robots"] = p["size"] if vary == "n_robots" else cfg.team.n_robots
         p["tasks_each"] = p["size"] if vary != "n_robots" else fixed.get(
             "tasks.per_robot", cfg.tasks.per_robot)
-        p["seconds"] = p["wall_s"]
-    return {"name": f"{backend}_{vary}", "exponent": slope, "backend": backend, "vary": vary,
+        p["seconds"] = p["cpu_s"]
+    return {"name": f"{backend}_{vary}",
+            "exponent": growth_order(sizes, [p["cpu_s"] for p in points]), "backend": backend, "vary": vary,
             "note": note, "points": points, "slope": slope,
             "slope_cpu": growth_order(sizes, [p["cpu_s"] for p in points])}
 
@@ -107,7 +111,7 @@ def density_series(cfg: Config, sizes: Sequence[int] = DENSITY_TEAM_SIZES,
                                                  "arena.size": side})
         p = {"size": n, "n_robots": n, "tasks_each": tasks_each, "arena_m": side,
              **time_episode(c, reps=reps, budget_s=0.0)}
-        p["seconds"] = p["wall_s"]
+        p["seconds"] = p["cpu_s"]
         log.info("scaling constant density n=%d (%.0f m arena): %.3f s wall, %.3f s cpu", n,
                  side, p["wall_s"], p["cpu_s"])
         points.append(p)
@@ -115,8 +119,9 @@ def density_series(cfg: Config, sizes: Sequence[int] = DENSITY_TEAM_SIZES,
             "note": f"{tasks_each} tasks/robot, arena area proportional to the team "
                     f"({cfg.arena.size:g} m for {DENSITY_BASE_ROBOTS} robots), comm range "
                     f"{cfg.auction.comm_range} m",
-            "exponent": (slope := growth_order(sizes, [p["wall_s"] for p in points])),
-            "slope": slope, "slope_cpu": growth_order(sizes, [p["cpu_s"] for p in points]),
+            "exponent": (cpu := growth_order(sizes, [p["cpu_s"] for p in points])),
+            "exponent_wall": growth_order(sizes, [p["wall_s"] for p in points]),
+            "slope": growth_order(sizes, [p["wall_s"] for p in points]), "slope_cpu": cpu,
             "points": points}
 
 

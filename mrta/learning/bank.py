@@ -44,7 +44,11 @@ class LearnerBank:
         self._detectors: dict[tuple[int, ...], Cusum | None] = {
             idx: make_detector(cfg.change_detection) for idx in self._learners}
         # grid[auctioneer][robot] -> learner (rows share learners when centralized)
-        self._grid = [[self._learners[self._key(a, r)] for r in range(n_robots)] for a in range(n_robots)]
+        if self.scope == "centralized":  # one row, shared by every auctioneer: O(n), not O(n^2)
+            row = [self._learners[(r,)] for r in range(n_robots)]
+            self._grid = [row] * n_robots
+        else:
+            self._grid = [[self._learners[(a, r)] for r in range(n_robots)] for a in range(n_robots)]
         self.alarms: list[tuple[int, int, float]] = []  # (auctioneer, robot, new theta)
 
     def _key(self, auctioneer: int, robot: int) -> tuple[int, ...]:
@@ -105,6 +109,12 @@ class LearnerBank:
         for idx, learner in self._learners.items():
             out[idx] = get(learner)  # type: ignore[operator]
         return out
+
+    def robot_view(self, robot: int) -> float:
+        """``team_view()[robot]`` without building the team's array (centralized: O(1))."""
+        if self.scope == "centralized":
+            return float(self._learners[(robot,)].theta)
+        return float(self.team_view()[robot])
 
     def team_view(self) -> np.ndarray:
         """One theta per robot, shape (n_robots,). Per-auctioneer scope: the mean over
