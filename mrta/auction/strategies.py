@@ -13,10 +13,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mrta.learning.bank import LearnerBank
+from mrta.registry import lookup
+
+if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
+    from mrta.learning.bank import LearnerBank
 
 
 @dataclass(frozen=True)
@@ -58,10 +62,9 @@ STRATEGIES: dict[str, Callable[[np.ndarray, LearnerBank | None], Strategy]] = {
 }
 
 
+STRATEGY_NAMES = tuple(STRATEGIES)
+
+
 def make_strategy(name: str, true_factors: np.ndarray, bank: LearnerBank | None = None) -> Strategy:
     """The strategy called ``name``; KeyError listing valid names otherwise."""
-    try:
-        factory = STRATEGIES[name]
-    except KeyError:
-        raise KeyError(f"unknown strategy {name!r}; valid: {', '.join(STRATEGIES)}") from None
-    return factory(true_factors, bank)
+    return lookup(STRATEGIES, name, "strategy")(true_factors, bank)

@@ -5,41 +5,65 @@ robots are alive; knows nothing of costs, rewards or observers.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 from mrta.auction.auctioneer import choose_winner, robots_in_range
 from mrta.auction.plan import Bid, RobotPlan
 from mrta.auction.range_index import RangeIndex
 from mrta.auction.strategies import Strategy
+from mrta.config import FAILED_AUCTIONEER_RULES
+from mrta.estimator import LegModel, leg_time
 from mrta.motion.base import MotionBackend, MotionParams, Task
 
 Pose = tuple[float, float, float]
-Outcome = tuple[list[int], dict[int, Bid], dict[int, float], dict[int, float], int | None,
-                Mapping[int, Pose] | list[Pose]]
-"""One offer (a plain tuple: this is the hot path): the bidders (id order), their bids,
-raw and adjusted bids (s) by robot, the winner (None: nobody alive in range) and the poses
-the bids used (indexable by robot id: at least every bidder's)."""
+Outcome = tuple[int | None, list[int], dict[int, Bid], dict[int, float], dict[int, float],
+                int | None, Mapping[int, Pose] | list[Pose]]
+"""One offer (a plain tuple: this is the hot path): the auctioneer (None: the task is held,
+see ``failed_auctioneer``), the bidders (id order), their bids, raw and adjusted bids (s)
+by robot, the winner (None: nobody alive in range) and the poses the bids used (indexable
+by robot id: at least every bidder's)."""
 
 
 class Allocation:
     """Auctions of an ``n_robots`` team for one strategy on one backend.
 
     comm_range: m (None = unlimited); insertion: ``append`` or ``cheapest``
-    (:meth:`RobotPlan.bid`).
+    (:meth:`RobotPlan.bid`); failed_auctioneer: who auctions a task whose originator has
+    failed (``auction.failed_auctioneer``: ``last_position``, ``handover``, ``hold``);
+    leg: how a robot prices one leg (the straight line, or the planned path on a map it
+    knows: :func:`~mrta.estimator.leg_model`).
     """
 
     def __init__(self, n_robots: int, motion: MotionParams, strategy: Strategy,
-                 backend: MotionBackend, comm_range: float | None, insertion: str) -> None:
-        self.plans = [RobotPlan(motion) for _ in range(n_robots)]
+                 backend: MotionBackend, comm_range: float | None, insertion: str,
+                 failed_auctioneer: str = "last_position", leg: LegModel = leg_time) -> None:
+        if failed_auctioneer not in FAILED_AUCTIONEER_RULES:
+            raise KeyError(f"unknown failed_auctioneer rule {failed_auctioneer!r}; valid: "
+                           f"{', '.join(FAILED_AUCTIONEER_RULES)}")
+        self.plans = [RobotPlan(motion, leg) for _ in range(n_robots)]
         self.alive = [True] * n_robots
         self.strategy, self.backend = strategy, backend
         self.comm_range, self.insertion = comm_range, insertion
+        self.failed_auctioneer = failed_auctioneer
         self.auctions = 0
         # a backend that bounds its robots' speed and gives single poses gets a range index
         bound = getattr(backend, "speed_bound", lambda: None)()
         self.index = (RangeIndex(comm_range, bound) if comm_range is not None
                       and bound is not None and hasattr(backend, "pose")
                       and strategy.cooperative else None)
+
+    def auctioneer(self, origin: int, poses: list[tuple[float, float, float]]) -> int | None:
+        """Who auctions a task of ``origin``'s stream: the originator while it is alive;
+        after it failed, per ``failed_auctioneer``: itself from its last pose, the live
+        teammate nearest that pose (ties: lowest id), or nobody (None)."""
+        if self.alive[origin] or self.failed_auctioneer == "last_position":
+            return origin
+        if self.failed_auctioneer == "hold":
+            return None
+        ox, oy = poses[origin][0], poses[origin][1]
+        live = [(math.hypot(p[0] - ox, p[1] - oy), i) for i, p in enumerate(poses) if self.alive[i]]
+        return min(live)[1] if live else None
 
     def offer(self, task: Task) -> Outcome:
         """Auction ``task`` (or hand it to its originator under no_cooperation): every robot
@@ -48,15 +72,21 @@ class Allocation:
         origin = task.origin
         backend = self.backend
         cooperative = self.strategy.cooperative
+        auctioneer = origin
         poses: Mapping[int, Pose] | list[Pose]
-        if self.index is not None:
+        if cooperative and self.index is not None and (
+                self.alive[origin] or self.failed_auctioneer == "last_position"):
             bidders, poses = self.index.in_range(origin, backend.time, self.alive,
                                                  backend.pose,  # type: ignore[attr-defined]
                                                  backend.pose_list)
             self.auctions += 1
         elif cooperative:
             poses = backend.pose_list()
-            bidders = robots_in_range(origin, poses, self.alive, self.comm_range)
+            chosen = self.auctioneer(origin, poses)
+            if chosen is None:  # held: nobody auctions it
+                return None, [], {}, {}, {}, None, poses
+            auctioneer = chosen
+            bidders = robots_in_range(auctioneer, poses, self.alive, self.comm_range)
             self.auctions += 1
         else:
             bidders = [origin] if self.alive[origin] else []
@@ -71,10 +101,10 @@ class Allocation:
             bid = bids[r] = plan.bid(task, remaining, poses[r], insertion)
             raw[r] = bid.seconds
         if cooperative:
-            winner, adjusted = choose_winner(origin, raw, self.strategy.adjust)
+            winner, adjusted = choose_winner(auctioneer, raw, self.strategy.adjust)
         else:
             winner, adjusted = (bidders[0] if bidders else None), raw
-        return bidders, bids, raw, adjusted, winner, poses
+        return auctioneer, bidders, bids, raw, adjusted, winner, poses
 
     def assign(self, task: Task, robot: int, bid: Bid, pose: Pose) -> bool:
         """Put ``task`` on ``robot``'s list at the bid's position and hand it to the

@@ -25,6 +25,7 @@ from typing import Any
 
 from mrta.config import Config, replace
 from mrta.errors import MrtaError
+from mrta.experiment.folder import open_results
 from mrta.experiment.protocol import (
     Cell,
     LearnedFactors,
@@ -34,14 +35,14 @@ from mrta.experiment.protocol import (
     learning_phase,
     result_row,
 )
-from mrta.experiment.runner import _prepare_out, default_workers, measured_ratios, prime_teams
+from mrta.experiment.runner import default_workers, measured_ratios, prime_teams
 from mrta.experiment.stats import mean_std, paired_difference
-from mrta.experiment.store import RunStore, atomic_write, rows_to_csv, run_key
-from mrta.motion import make_backend
+from mrta.experiment.store import atomic_write, rows_to_csv, run_key
+from mrta.motion import BACKEND_NAMES, make_backend
 
 log = logging.getLogger(__name__)
 
-LEARN_BACKENDS = ("kinematic", "physics")
+LEARN_BACKENDS = BACKEND_NAMES  # learn on every backend
 EVAL_BACKEND = "physics"
 
 
@@ -106,11 +107,7 @@ def run_validation(cfg: Config, out: Path, workers: int | None = None, executor:
     from mrta.experiment.executors import make_executor
 
     t0 = time.perf_counter()
-    _prepare_out(cfg, out)
-    store = RunStore(out)
-    store.lock()
-    try:
-        rows = store.load()
+    with open_results(cfg, out) as (store, rows):
         prime_teams(cfg, out)
         learned = _load_learned(out / "learned_factors.json")
         n_workers = workers or cfg.experiment.workers or default_workers()
@@ -134,8 +131,6 @@ def run_validation(cfg: Config, out: Path, workers: int | None = None, executor:
                 store.append([row])
                 rows[run_key(row)] = row
                 log.info("validation: %d runs done", len(rows))
-    finally:
-        store.close()
     doc = summarize_validation(cfg, list(rows.values()), learned)
     _write_outputs(cfg, out, list(rows.values()), learned, doc)
     log.info("validation took %.0f s on %d %s worker(s)", time.perf_counter() - t0, n_workers, executor)
@@ -236,6 +231,7 @@ def _write_outputs(cfg: Config, out: Path, rows: list[dict[str, Any]],
     groups = [{"mu": c["mu"], "n_poor": c["n_poor"], "strategy": v, **s}
               for c in doc["cells"] for v, s in c["scores"].items()]
     summary = {"name": cfg.name, "backend": EVAL_BACKEND, "seed": cfg.seed,
+               "profiles": cfg.profiles.mode,
                "runs_per_group": cfg.experiment.runs, "groups": groups,
                "paired": [{"mu": c["mu"], "n_poor": c["n_poor"], **p} for c in doc["cells"] for p in c["paired"]],
                "factors": [{"mu": c["mu"], "n_poor": c["n_poor"], **r} for c in doc["cells"] for r in c["robots"]]}

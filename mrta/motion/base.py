@@ -17,8 +17,9 @@ import numpy as np
 
 from mrta.motion.degradation import RobotSchedule
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # pragma: no cover
     from mrta.config import RobotProfile
+    from mrta.world import World
 
 
 class Task(NamedTuple):
@@ -73,6 +74,10 @@ class WorldSpec:
         paper's factor robots. With profiles the physics backend builds each body from
         its profile and ignores factor_table (the physics makes a robot slow); the
         kinematic backend uses factor_table (the calibrated scalars) and ignores profiles.
+    world: obstacles and path planner (None: an empty arena, straight legs); every leg
+        follows the planned path. knows_map: the robots' own estimates (bids and
+        :meth:`MotionBackend.nominal_remaining`) use the planned path; False: the straight
+        line to the target, whatever the robot drives.
     """
 
     initial_poses: np.ndarray
@@ -84,6 +89,8 @@ class WorldSpec:
     profiles: tuple[RobotProfile | None, ...] = ()
     schedules: tuple[RobotSchedule, ...] = ()
     clock_offset: float = 0.0
+    world: World | None = None
+    knows_map: bool = True
 
     @property
     def n_robots(self) -> int:

@@ -3,6 +3,8 @@
 Each leg runs the nominal estimator's phases (see :mod:`mrta.estimator`) stretched by the
 executing robot's per-task factor, so a good robot takes exactly its bid and a poor robot
 with factor f takes f times as long. No fixed time step: a leg is advanced analytically.
+With obstacles (``WorldSpec.world``) a leg follows the planned path: turn and drive for
+each waypoint (:class:`_PathLeg`), as :func:`mrta.estimator.path_time` prices it.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mrta.estimator import wrap_angle
+from mrta.estimator import remaining_leg_time, wrap_angle
 from mrta.motion.base import Completion, Event, Failure, Task, WorldSpec, check_index
 from mrta.motion.degradation import RobotSchedule
 
@@ -31,6 +33,33 @@ class _Leg:
     yaw0: float
     bearing: float
     factor: float
+
+
+@dataclass
+class _PathLeg(_Leg):
+    """A leg through waypoints. ``times``: phase boundaries [start, turn 1 end, drive 1 end,
+    turn 2 end, ...] (s, length 2 * n_segments + 1); ``points``: (n_segments + 1) (x, y) m
+    from the start; ``headings``: (n_segments + 1) rad, the start yaw then each segment's
+    bearing."""
+
+    times: tuple[float, ...] = ()
+    points: tuple[tuple[float, float], ...] = ()
+    headings: tuple[float, ...] = ()
+
+    def pose(self, t: float) -> tuple[float, float, float]:
+        times, pts, hd = self.times, self.points, self.headings
+        for k in range(len(pts) - 1):
+            t_turn, t_drive = times[2 * k + 1], times[2 * k + 2]
+            if t < t_turn:
+                span = t_turn - times[2 * k]
+                s = (t - times[2 * k]) / span if span > 0 else 1.0
+                return pts[k][0], pts[k][1], hd[k] + s * wrap_angle(hd[k + 1] - hd[k])
+            if t < t_drive:
+                span = t_drive - t_turn
+                s = (t - t_turn) / span if span > 0 else 1.0
+                (ax, ay), (bx, by) = pts[k], pts[k + 1]
+                return ax + s * (bx - ax), ay + s * (by - ay), hd[k + 1]
+        return pts[-1][0], pts[-1][1], hd[-1]
 
 
 class _Robot:
@@ -53,9 +82,12 @@ class KinematicBackend:
     """
 
     name = "kinematic"
+    #: keep the motion keyframes of every episode for :meth:`motion_trace` (recordings)
+    trace_motion = False
 
     def __init__(self) -> None:
         self.time = 0.0
+        self._trace: list[list[tuple[float, float, float, float]]] | None = None
         self._robots: list[_Robot] = []
         self._world: WorldSpec | None = None
         self._faults: list = []
@@ -74,6 +106,16 @@ class KinematicBackend:
         self._ends = []
         self._busy = 0
         self._speed_bound = None
+        self._trace = ([[(0.0, r.x, r.y, r.yaw)] for r in self._robots] if self.trace_motion
+                       else None)
+
+    def motion_trace(self) -> list[np.ndarray] | None:
+        """Per robot, keyframes (k, 4) as (t s, x m, y m, yaw rad) of the episode so far,
+        between which the motion is linear (turn, drive, dwell); yaw steps are shortest
+        turns. None unless :attr:`trace_motion` was set before :meth:`reset`."""
+        if self._trace is None:
+            return None
+        return [np.array(k, dtype=np.float64).reshape(-1, 4) for k in self._trace]
 
     def close(self) -> None:
         self._robots = []
@@ -97,6 +139,19 @@ class KinematicBackend:
         schedule = self._schedules.get(robot)
         if schedule is not None:
             f *= schedule.multiplier(self._world.clock_offset + t0)
+        if self._world.world is not None:
+            path = self._world.world.path(r.x, r.y, task.x, task.y)
+            if len(path) > 1:
+                leg = self._path_leg(r, task, path, f, t0)
+                self._set_leg(robot, r, leg)
+                if self._trace is not None:
+                    tm, pts, hd = leg.times, leg.points, leg.headings
+                    keys = self._trace[robot]
+                    for k in range(len(pts) - 1):
+                        keys += [(tm[2 * k], *pts[k], hd[k]), (tm[2 * k + 1], *pts[k], hd[k + 1]),
+                                 (tm[2 * k + 2], *pts[k + 1], hd[k + 1])]
+                    keys.append((leg.t_end, *pts[-1], hd[-1]))
+                return
         dx, dy = task.x - r.x, task.y - r.y
         dist = math.hypot(dx, dy)
         if dist < 1e-9:
@@ -107,11 +162,40 @@ class KinematicBackend:
         t1 = t0 + f * turn
         t2 = t1 + f * dist / m.speed
         t3 = t2 + f * task.dwell
+        self._set_leg(robot, r, _Leg(t0, t1, t2, t3, r.x, r.y, r.yaw, bearing, f))
+        if self._trace is not None:
+            self._trace[robot] += [(t0, r.x, r.y, r.yaw), (t1, r.x, r.y, bearing),
+                                   (t2, task.x, task.y, bearing), (t3, task.x, task.y, bearing)]
+
+    def _set_leg(self, robot: int, r: _Robot, leg: _Leg) -> None:
+        """Make ``leg`` the robot's leg under way; its end goes on the heap."""
         if r.leg is None:
             self._busy += 1
-        r.leg = _Leg(t0, t1, t2, t3, r.x, r.y, r.yaw, bearing, f)
+        r.leg = leg
         r.legs += 1
-        heapq.heappush(self._ends, (t3, robot, r.legs))
+        heapq.heappush(self._ends, (leg.t_end, robot, r.legs))
+
+    def _path_leg(self, r: _Robot, task: Task, path: tuple[tuple[float, float], ...], f: float,
+                  t0: float) -> _PathLeg:
+        """Turn toward and drive to each waypoint in turn (the estimator's phases x f)."""
+        assert self._world is not None
+        m = self._world.motion
+        times, points, headings = [t0], [(r.x, r.y)], [r.yaw]
+        t, x, y, yaw = t0, r.x, r.y, r.yaw
+        for wx, wy in path:
+            dist = math.hypot(wx - x, wy - y)
+            bearing = math.atan2(wy - y, wx - x) if dist >= 1e-9 else yaw
+            turn = abs(wrap_angle(bearing - yaw)) / m.turn_rate if m.count_rotation else 0.0
+            t += f * turn
+            times.append(t)
+            t += f * dist / m.speed
+            times.append(t)
+            points.append((wx, wy))
+            headings.append(bearing)
+            x, y, yaw = wx, wy, bearing
+        t_end = t + f * task.dwell
+        return _PathLeg(t0, times[1], t, t_end, r.x, r.y, r.yaw, yaw, f,
+                        tuple(times), tuple(points), tuple(headings))
 
     # -- simulation -------------------------------------------------------------------
     def advance_to(self, t: float) -> list[Event]:
@@ -151,6 +235,9 @@ class KinematicBackend:
         r = self._robots[robot]
         x, y, yaw = self._pose(r, self.time)
         r.x, r.y, r.yaw = x, y, yaw
+        if self._trace is not None:  # the leg under way ends here
+            keys = [k for k in self._trace[robot] if k[0] < self.time]
+            self._trace[robot] = [*keys, (self.time, x, y, yaw)]
         lost = tuple(task.task_id for task in r.queue)
         r.queue.clear()
         if r.leg is not None:
@@ -165,6 +252,8 @@ class KinematicBackend:
         leg = r.leg
         if leg is None:
             return r.x, r.y, r.yaw
+        if isinstance(leg, _PathLeg):
+            return leg.pose(t)
         if t < leg.t_turn_end:
             span = leg.t_turn_end - leg.t_start
             s = (t - leg.t_start) / span if span > 0 else 1.0
@@ -202,11 +291,25 @@ class KinematicBackend:
         return self.poses()[:, :2]
 
     def nominal_remaining(self, robot: int) -> float:
-        leg = self._robots[robot].leg
+        r = self._robots[robot]
+        leg = r.leg
         if leg is None:
             return 0.0
+        assert self._world is not None
+        if self._world.world is not None and not self._world.knows_map:
+            return self._straight_remaining(r, leg)
         left = leg.t_end - self.time
         return left / leg.factor if left > 0.0 else 0.0
+
+    def _straight_remaining(self, r: _Robot, leg: _Leg) -> float:
+        """A robot without the map believes it drives straight from where it is."""
+        assert self._world is not None
+        t = self.time
+        if t >= leg.t_drive_end:  # dwelling
+            return max(0.0, leg.t_end - t) / leg.factor
+        x, y, yaw = self._pose(r, t)
+        task = r.queue[0]
+        return remaining_leg_time(x, y, yaw, task.x, task.y, task.dwell, self._world.motion)
 
     def is_idle(self) -> bool:
         return self._busy == 0

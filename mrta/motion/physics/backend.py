@@ -30,10 +30,13 @@ import numpy as np
 import pybullet as p
 
 from mrta.config import PhysicsConfig
-from mrta.estimator import remaining_leg_time
+from mrta.estimator import path_time, remaining_leg_time
 from mrta.motion.base import Completion, Event, Failure, Fault, Task, WorldSpec, check_index
 from mrta.motion.physics import client, diffbot, profiles
 from mrta.motion.physics.controller import ControllerGains, control
+from mrta.motion.physics.obstacles import build_obstacles
+from mrta.motion.physics.waypoints import path_remaining, plan_leg
+from mrta.motion.physics.yielding import Yielding
 
 log = logging.getLogger(__name__)
 
@@ -51,7 +54,7 @@ class _Bot:
 
     __slots__ = ("body", "queue", "mode", "turning", "factor", "wait_until", "pending",
                  "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival", "state",
-                 "profiled")
+                 "profiled", "path", "wp", "rest")
 
     def __init__(self, body: int, state: profiles.BodyState, profiled: bool = False) -> None:
         self.body = body
@@ -68,23 +71,28 @@ class _Bot:
         self.disabled = False
         self.cmd = [0.0, 0.0]  # reused wheel-speed list, rad/s
         self.last = (math.nan, math.nan)  # last wheel speeds sent, rad/s
-        self.tx = self.ty = 0.0
+        self.tx = self.ty = 0.0  # current waypoint (the target on a straight leg), m
         self.t_arrival = 0.0
+        self.path: tuple[tuple[float, float], ...] = ()  # waypoints of the leg, m
+        self.wp = 0  # index of the current waypoint in path
+        self.rest = 0.0  # nominal drive time (s) of the path after the current waypoint
 
 
 class PhysicsBackend:
     """:class:`~mrta.motion.base.MotionBackend` on one private PyBullet client.
 
     physics: the PyBullet settings; arena_walls: build walls around the arena;
-    root: directory a relative ``physics.urdf`` is resolved against (default: project root).
+    root: directory a relative ``physics.urdf`` is resolved against (default: project root);
+    robot_radius: footprint radius, m (``robot.radius``; ORCA's agent size).
     Raises FileNotFoundError when the URDF is missing.
     """
 
     name = "physics"
 
     def __init__(self, physics: PhysicsConfig, arena_walls: bool = False,
-                 root: Path | None = None) -> None:
+                 root: Path | None = None, robot_radius: float = 0.25) -> None:
         self.cfg = physics
+        self._radius = robot_radius
         self.walls = arena_walls
         self.urdf = client.resolve_urdf(physics.urdf, root)
         self.time = 0.0
@@ -103,9 +111,10 @@ class PhysicsBackend:
         self.model: diffbot.RobotModel | None = None
         self.gains = ControllerGains()
         self._joints: list[int] = []
-        self._loaded: tuple | None = None  # (n_robots, arena m, profiles) of the loaded world
+        self._loaded: tuple | None = None  # (n_robots, arena m, profiles, obstacles) loaded
         self._states0: list[profiles.BodyState] = []  # per body, as loaded
         self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
+        self._yielding: Yielding | None = None  # ORCA avoidance (physics.avoidance: orca)
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -115,7 +124,8 @@ class PhysicsBackend:
             if not 0 <= f.robot < world.n_robots:
                 raise ValueError(f"fault on robot {f.robot}, but the world has {world.n_robots}")
         self.dt = self.cfg.profile_dt if world.profiles else self.cfg.dt
-        key = (world.n_robots, world.arena_size, tuple(world.profiles))
+        obstacles = world.world.obstacles if world.world is not None else ()
+        key = (world.n_robots, world.arena_size, tuple(world.profiles), obstacles)
         if self._bots and self._loaded == key:
             self._reuse_world(world)
         else:
@@ -131,6 +141,7 @@ class PhysicsBackend:
                 log.warning("nominal speed %.2f m/s exceeds the wheel limit %.2f m/s",
                             m.speed, g.max_wheel_speed * g.wheel_radius)
             self._joints = list(self.model.wheel_joints)
+        self._yielding = self._make_yielding(world)
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self.time = self._base = 0.0
         self._n = self.steps = self._busy = self._driving = 0
@@ -141,6 +152,8 @@ class PhysicsBackend:
         cfg, cid = self.cfg, self._cid
         client.build_static_world(cid, self.dt, cfg.solver_iterations, world.arena_size,
                                   self.walls, cfg.gui)
+        if world.world is not None:
+            build_obstacles(cid, world.world.obstacles)
         self._bots = []
         self.model = None
         believed = profiles.urdf_wheel_radius(self.urdf)
@@ -306,6 +319,9 @@ class PhysicsBackend:
         inv_speed, inv_turn = 1.0 / gains.speed, 1.0 / gains.turn_rate
         get_pose, atan2, cos, sin = p.getBasePositionAndOrientation, math.atan2, math.cos, math.sin
         failed = False
+        yielding = self._yielding
+        cmds: dict[int, tuple[float, float]] = {}  # with avoidance: decided after the loop
+        aims: dict[int, tuple[float, float, float]] = {}
         for i, bot in enumerate(self._bots):
             mode = bot.mode
             if mode == DEAD:
@@ -336,6 +352,12 @@ class PhysicsBackend:
                 continue
             left, right, bot.turning, dist, err = control(
                 x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
+            if dist <= tol and bot.wp + 1 < len(bot.path):  # next waypoint
+                bot.wp += 1
+                bot.tx, bot.ty = bot.path[bot.wp]
+                bot.rest = path_remaining(bot.path, bot.wp, inv_speed)
+                left, right, bot.turning, dist, err = control(
+                    x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
             if dist <= tol:
                 bot.mode, bot.pending, bot.t_arrival = WAIT, True, t
                 bot.wait_until = t + bot.queue[0].dwell * bot.factor
@@ -343,17 +365,53 @@ class PhysicsBackend:
                 self._driving -= 1
                 diffbot.allow_sleep(cid, bot.body, True)  # may sleep once at rest
                 continue
-            prog = dist * inv_speed + abs(err) * inv_turn  # controller.nominal_progress
+            prog = dist * inv_speed + abs(err) * inv_turn + bot.rest  # nominal_progress + path
             if prog < bot.best - PROGRESS_EPS:
                 bot.best, bot.best_t = prog, t
             elif t - bot.best_t > stall:
                 failed = self._fail(i, t, "stall", events)
                 continue
+            if yielding is not None:
+                cmds[i], aims[i] = (left, right), (bot.tx, bot.ty, bot.factor)
+            elif not bot.disabled:
+                last = bot.last
+                if abs(left - last[0]) > COMMAND_EPS or abs(right - last[1]) > COMMAND_EPS:
+                    self._send(bot, left, right)
+        if yielding is not None:
+            self._yield(yielding, cmds, aims)
+        return failed
+
+    def _make_yielding(self, world: WorldSpec) -> Yielding | None:
+        """ORCA for this episode's bodies when ``physics.avoidance`` is ``orca``."""
+        if self.cfg.avoidance != "orca" or self.model is None:
+            return None
+        obstacles = world.world.obstacles if world.world is not None else ()
+        radius = self._radius
+        return Yielding(self._cid, [b.body for b in self._bots], self.model.com_offset[:2],
+                        self.gains, self.model.geometry, self.dt * self.cfg.control_every,
+                        radius, obstacles)
+
+    def _yield(self, yielding: Yielding, cmds: dict[int, tuple[float, float]],
+               aims: dict[int, tuple[float, float, float]]) -> None:
+        """Send the wheel commands after ORCA; re-plan the legs of robots it let go."""
+        out, released = yielding.apply(cmds, aims)
+        for i, (left, right) in out.items():
+            bot = self._bots[i]
             if not bot.disabled:
                 last = bot.last
                 if abs(left - last[0]) > COMMAND_EPS or abs(right - last[1]) > COMMAND_EPS:
                     self._send(bot, left, right)
-        return failed
+        assert self._world is not None
+        if self._world.world is None:
+            return
+        for i in released:
+            bot = self._bots[i]
+            if bot.mode == DRIVE and bot.queue:
+                task = bot.queue[0]
+                bot.path = plan_leg(self._world.world, self._pose(i), task.x, task.y)
+                bot.wp = 0
+                bot.tx, bot.ty = bot.path[0]
+                bot.rest = path_remaining(bot.path, 0, 1.0 / self.gains.speed)
 
     def _start_leg(self, i: int, bot: _Bot, t: float) -> None:
         assert self._world is not None
@@ -361,7 +419,10 @@ class PhysicsBackend:
         bot.mode, bot.turning, bot.pending = DRIVE, True, False
         self._driving += 1
         bot.factor = 1.0 if bot.profiled else float(self._world.factor_table[i, task.task_id])
-        bot.tx, bot.ty = task.x, task.y
+        bot.path = plan_leg(self._world.world, self._pose(i), task.x, task.y)
+        bot.wp = 0
+        bot.tx, bot.ty = bot.path[0]
+        bot.rest = path_remaining(bot.path, 0, 1.0 / self.gains.speed)
         bot.best, bot.best_t = math.inf, t
         diffbot.allow_sleep(self._cid, bot.body, False)  # awake while it drives
 
@@ -440,6 +501,18 @@ class PhysicsBackend:
     def positions(self) -> np.ndarray:
         return self.poses()[:, :2]
 
+    def speed_samples(self) -> np.ndarray:
+        """(n_robots, 3) forward speeds now, m/s: commanded (wheel commands), wheels
+        (measured joint velocities) and body (base velocity along the heading)."""
+        assert self.model is not None or not self._bots
+        out = np.zeros((len(self._bots), 3))
+        for i, bot in enumerate(self._bots):
+            r = self.model.geometry.wheel_radius if self.model is not None else 0.0
+            out[i, 0] = 0.5 * r * (bot.last[0] + bot.last[1])
+            out[i, 1:] = diffbot.forward_speeds(self._cid, bot.body, self._joints, r,
+                                                self._pose(i)[2])
+        return out
+
     def nominal_remaining(self, robot: int) -> float:
         bot = self._bots[robot]
         if not bot.queue:
@@ -449,6 +522,8 @@ class PhysicsBackend:
         assert self._world is not None
         task = bot.queue[0]
         x, y, yaw = self._pose(robot)
+        if bot.mode == DRIVE and len(bot.path) > 1 and self._world.knows_map:
+            return path_time(x, y, yaw, bot.path[bot.wp:], task.dwell, self._world.motion)[0]
         return remaining_leg_time(x, y, yaw, task.x, task.y, task.dwell, self._world.motion,
                                   self.cfg.arrival_tolerance)
 
