@@ -22,9 +22,9 @@ from mrta.records import AuctionRecord, CompletionRecord, EpisodeResult, Episode
 
 
 def _overrides(observer: EpisodeObserver, hook: str) -> bool:
-    """True when ``observer`` implements ``hook`` (not the base class's no-op); a
-    composite counts as overriding every hook."""
-    return getattr(type(observer), hook) is not getattr(EpisodeObserver, hook)
+    """True when ``observer`` implements ``hook`` (not the base class's no-op)."""
+    impl = getattr(type(observer), hook, None)  # duck-typed observers may lack hooks
+    return impl is not None and impl is not getattr(EpisodeObserver, hook)
 
 
 class CompositeObserver(EpisodeObserver):
