@@ -189,9 +189,12 @@ def test_physics_speeds_and_walls(tmp_path, capsys):
     sp = np.asarray(data[L.speed_path(0)]["columns"]["Scalars:scalars"], dtype=float)  # (m, 3)
     assert sp.shape[1] == 3 and sp[:, 0].max() > 0.3  # commanded forward speed, m/s
     moving = sp[:, 0] > 0.3
-    # measured speeds follow the commands when the wheels grip (not imposed: from PyBullet)
+    # measured speeds follow the commands when the wheels grip, but they are measured (from
+    # PyBullet's joint and base velocities), not the command echoed: they lag on speed changes
     assert np.median(np.abs(sp[moving, 1] - sp[moving, 0])) < 0.1
     assert np.median(np.abs(sp[moving, 2] - sp[moving, 1])) < 0.1
+    assert np.abs(sp[:, 1] - sp[:, 0]).max() > 0.05
+    assert np.abs(sp[:, 2] - sp[:, 0]).max() > 1e-3
     bp = read_rrd(out, blueprint=True)
     names = [v["columns"]["ViewBlueprint:display_name"][0][0] for v in bp.values()
              if "ViewBlueprint:display_name" in v["columns"]]
