@@ -136,6 +136,12 @@ class RerunRecorder(EpisodeObserver):
                                     f"({exc.strerror})") from None
                 sinks.append(rr.FileSink(str(self.path)))
             if spawn is not None:
+                from mrta.recording.viewer import has_display
+
+                if not has_display():
+                    log.warning("--spawn: no display (DISPLAY/WAYLAND_DISPLAY unset); the viewer "
+                                "may not start. Use --record PATH.rrd, or --connect to a viewer "
+                                "elsewhere")
                 rr.spawn(port=spawn, connect=False, recording=self.rec)
                 sinks.append(rr.GrpcSink(f"rerun+http://127.0.0.1:{spawn}/proxy"))
             if connect is not None:
@@ -222,6 +228,10 @@ class RerunRecorder(EpisodeObserver):
                 self.backend.trace_motion = False
             try:
                 self.rec.flush()
+            except Exception as exc:  # e.g. a viewer that never came up or went away
+                where = self.path if self.path is not None else "recording"
+                raise MrtaError(f"{where}: could not deliver the recording to the viewer "
+                                f"({str(exc).splitlines()[0] if str(exc) else exc})") from None
             finally:
                 self.rec.disconnect()
 

@@ -199,3 +199,14 @@ def test_physics_speeds_and_walls(tmp_path, capsys):
     names = [v["columns"]["ViewBlueprint:display_name"][0][0] for v in bp.values()
              if "ViewBlueprint:display_name" in v["columns"]]
     assert "R0 speed (m/s)" in names and "R1 speed (m/s)" in names
+
+
+def test_connect_to_nobody_is_a_one_line_error(tmp_path, capsys):
+    cfg_path = tmp_path / "c.yaml"
+    cfg_path.write_text(SMALL, encoding="utf-8")
+    port = free_port()  # nothing listens there
+    assert main(["episode", str(cfg_path), "--mu", "2", "--poor", "1", "--strategy", "naive",
+                 "--connect", str(port)]) == 2
+    err = capsys.readouterr().err
+    assert "mrta: error: recording: could not deliver the recording to the viewer" in err
+    assert "Traceback" not in err
