@@ -23,14 +23,14 @@ import yaml
 from mrta.auction.plan import INSERTION_RULES
 from mrta.auction.strategies import STRATEGY_NAMES as STRATEGIES
 from mrta.errors import MrtaError
+from mrta.learning.drift import DETECTOR_NAMES as CHANGE_DETECTORS
+from mrta.learning.estimators import LEARNER_NAMES as LEARNERS
 from mrta.learning.rewards import REWARD_SHAPE_NAMES as REWARD_SHAPES
 from mrta.motion import BACKEND_NAMES as BACKENDS
 
 FAILED_AUCTIONEER_RULES = ("last_position", "handover", "hold")
 LEARNER_SCOPES = ("centralized", "per_auctioneer")
-LEARNERS = ("pgrl", "running_mean", "ewma", "bayes")  # mrta.learning.estimators.LEARNERS
 SHARING = ("none", "gossip")
-CHANGE_DETECTORS = ("none", "cusum")  # mrta.learning.drift.DETECTORS
 DEGRADATION_KINDS = ("step", "ramp", "recovery")
 OBSTACLE_KINDS = ("box", "cylinder")
 AVOIDANCE_METHODS = ("none", "orca")

@@ -17,8 +17,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
-from mrta.config import ChangeDetectionConfig
+if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
+    from mrta.config import ChangeDetectionConfig
 
 
 class Cusum:
@@ -50,12 +52,13 @@ class Cusum:
         return math.exp(sum(run) / len(run)), len(run)
 
 
-DetectorFactory = Callable[[ChangeDetectionConfig], Cusum | None]
+DetectorFactory = Callable[["ChangeDetectionConfig"], "Cusum | None"]
 
 DETECTORS: dict[str, DetectorFactory] = {
     "none": lambda cfg: None,
     "cusum": lambda cfg: Cusum(cfg.slack, cfg.threshold),
 }
+DETECTOR_NAMES = tuple(DETECTORS)
 
 
 def make_detector(cfg: ChangeDetectionConfig) -> Cusum | None:

@@ -26,13 +26,15 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
-from mrta.config import LearningConfig
 from mrta.learning.pgrl import CostFactorLearner
 from mrta.learning.rewards import make_reward
+
+if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
+    from mrta.config import LearningConfig
 
 
 class Learner(Protocol):
@@ -169,7 +171,7 @@ class BayesLogNormal(_Clipped):
         self.theta = math.exp(self._m)
 
 
-LearnerFactory = Callable[[LearningConfig, float, float, np.random.Generator, float], Learner]
+LearnerFactory = Callable[["LearningConfig", float, float, np.random.Generator, float], Learner]
 
 
 def _pgrl(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
@@ -201,6 +203,7 @@ LEARNERS: dict[str, LearnerFactory] = {
     "ewma": _ewma,
     "bayes": _bayes,
 }
+LEARNER_NAMES = tuple(LEARNERS)
 
 
 def make_learner(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.random.Generator,
