@@ -27,11 +27,11 @@ from mrta.learning.drift import DETECTOR_NAMES as CHANGE_DETECTORS
 from mrta.learning.estimators import LEARNER_NAMES as LEARNERS
 from mrta.learning.rewards import REWARD_SHAPE_NAMES as REWARD_SHAPES
 from mrta.motion import BACKEND_NAMES as BACKENDS
+from mrta.motion.degradation import DEGRADATION_KINDS
 
 FAILED_AUCTIONEER_RULES = ("last_position", "handover", "hold")
 LEARNER_SCOPES = ("centralized", "per_auctioneer")
 SHARING = ("none", "gossip")
-DEGRADATION_KINDS = ("step", "ramp", "recovery")
 OBSTACLE_KINDS = ("box", "cylinder")
 AVOIDANCE_METHODS = ("none", "orca")
 PROFILE_KINDS = ("payload", "weak_motor", "wheel_radius", "low_traction", "battery")

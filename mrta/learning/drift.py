@@ -19,7 +19,9 @@ import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
+from mrta.registry import lookup
+
+if TYPE_CHECKING:
     from mrta.config import ChangeDetectionConfig
 
 
@@ -63,8 +65,4 @@ DETECTOR_NAMES = tuple(DETECTORS)
 
 def make_detector(cfg: ChangeDetectionConfig) -> Cusum | None:
     """The detector ``cfg.method`` (None for ``none``); KeyError for an unknown name."""
-    try:
-        factory = DETECTORS[cfg.method]
-    except KeyError:
-        raise KeyError(f"unknown change detector {cfg.method!r}; valid: {', '.join(DETECTORS)}") from None
-    return factory(cfg)
+    return lookup(DETECTORS, cfg.method, "change detector")(cfg)

@@ -32,8 +32,9 @@ import numpy as np
 
 from mrta.learning.pgrl import CostFactorLearner
 from mrta.learning.rewards import make_reward
+from mrta.registry import lookup
 
-if TYPE_CHECKING:  # pragma: no cover - the config imports this registry: no cycle at run time
+if TYPE_CHECKING:
     from mrta.config import LearningConfig
 
 
@@ -211,8 +212,4 @@ def make_learner(cfg: LearningConfig, theta0: float, epsilon: float, rng: np.ran
     """The learner ``cfg.learner`` starting at ``theta0``; ``epsilon`` is PGRL's
     perturbation; ``evidence0`` is how many observations theta0 counts as. KeyError
     listing the valid names for an unknown learner."""
-    try:
-        factory = LEARNERS[cfg.learner]
-    except KeyError:
-        raise KeyError(f"unknown learner {cfg.learner!r}; valid: {', '.join(LEARNERS)}") from None
-    return factory(cfg, theta0, epsilon, rng, float(evidence0))
+    return lookup(LEARNERS, cfg.learner, "learner")(cfg, theta0, epsilon, rng, float(evidence0))
