@@ -1,5 +1,5 @@
-"""Command line: ``mrta run | episode | learn-curve | bench | validate | validate-physics |
-plot | replay``.
+"""Command line: ``mrta run | episode | learn-curve | study-learners | drift | bench |
+validate | validate-physics | calibrate | avoidance-study | plot | replay``.
 
 Thin: parse arguments, call typed functions. Bad input ends with one line on stderr and
 exit code 2 (``--debug`` shows the traceback).
@@ -11,6 +11,7 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -98,19 +99,48 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"mrta: error: {self.prog}: {message} (see '{self.prog} --help')\n")
 
 
-def _error_message(exc: BaseException) -> str:
-    """One line for the user: ``PATH: what went wrong`` for OS errors, else ``str(exc)``."""
+def _error_message(exc: BaseException, source: str | None = None) -> str:
+    """One line for the user: ``PATH: what went wrong`` for OS errors, else ``str(exc)``;
+    a config error found while running (``key.path: ...``) is prefixed with ``source``,
+    the config file of the command."""
     if isinstance(exc, OSError) and not isinstance(exc, MrtaError) and exc.strerror:
         where = f"{exc.filename}: " if exc.filename is not None else ""
         return f"{where}{exc.strerror}"
     text = str(exc).strip()
-    return text.splitlines()[0] if text else exc.__class__.__name__
+    line = text.splitlines()[0] if text else exc.__class__.__name__
+    if isinstance(exc, ConfigError) and source and not line.startswith(source):
+        line = f"{source}: {line}"
+    return line
+
+
+def _config_source(args: argparse.Namespace) -> str | None:
+    """The config file a command reads (``bench --experiment`` reads that one)."""
+    path = getattr(args, "experiment", None) or getattr(args, "config", None)
+    return str(path) if path else None
+
+
+def _check_writable_file(flag: str, path: Path) -> None:
+    """Refuse, before any work, an output file that cannot be written: a directory, below a
+    file, or in a folder (the nearest existing one) without write permission."""
+    if path.is_dir():
+        raise MrtaError(f"{flag} {path}: is a directory, expected a file path")
+    parent = path.absolute().parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise MrtaError(f"{flag} {path}: {parent} is not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise MrtaError(f"{flag} {path}: folder {parent} is not writable")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from mrta.experiment.runner import run_experiment
     from mrta.reports import write_figures
 
+    if args.record_runs < 0:
+        raise MrtaError(f"--record-runs: expected an integer >= 0, got {args.record_runs}")
+    if args.record_summary:
+        _check_writable_file("--record-summary", Path(args.record_summary))
     cfg = _load(args)
     out = Path(args.out) if args.out else default_out(cfg)
     workers = _positive("--workers", args.workers)
@@ -191,6 +221,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
     cfg = load_config(args.config) if args.config else Config()
     if args.dt_study:
+        ignored = [flag for flag, given in (
+            ("--backend kinematic", args.backend == "kinematic"),
+            ("--episodes", args.episodes is not None), ("--with-recording", args.with_recording),
+            ("--scale", args.scale), ("--experiment", bool(args.experiment)),
+            ("--runs", args.runs is not None)) if given]
+        if ignored:
+            raise MrtaError(f"--dt-study: a physics-only study (its own dt grid and episodes); "
+                            f"not with {', '.join(ignored)}")
         from mrta.motion.physics.dtstudy import dt_study, dt_table
 
         doc = {"dt_study": dt_study(cfg)}
@@ -240,7 +278,10 @@ class _Renamed(argparse.Action):
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
+    from mrta.experiment.protocol import check_buildable
+
     cfg = load_config(args.config)
+    check_buildable(cfg)  # "ok" means the world builds and a scenario can be drawn
     sys.stdout.write(f"{args.config}: ok ({cfg.name}, backend {cfg.backend})\n")
     return 0
 
@@ -277,6 +318,20 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     doc = run_calibration(cfg, out)
     png = plot_calibration(doc, out / "calibration.png")
     log.info("wrote %s and %s", out / "calibration.json", png)
+    return 0
+
+
+def cmd_avoidance_study(args: argparse.Namespace) -> int:
+    import time
+
+    from mrta.experiment.avoidance_study import report, study
+
+    episodes = _positive("--episodes", args.episodes)
+    assert episodes is not None
+    cfg = _load(args)
+    t0 = time.perf_counter()
+    rows = study(cfg, episodes)
+    sys.stdout.write(report(rows, time.perf_counter() - t0, as_json=args.json) + "\n")
     return 0
 
 
@@ -341,11 +396,12 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--learn-backend", choices=BACKENDS,
                     help="backend of the learning phase (default: the episode's)")
     sp.add_argument("--record", metavar="PATH.rrd", help="save a Rerun recording")
-    sp.add_argument("--spawn", type=int, nargs="?", const=9876, metavar="PORT",
-                    help="open a Rerun viewer (on PORT, default 9876) and stream the episode live")
-    sp.add_argument("--connect", metavar="ADDR",
-                    help="stream the episode to a running viewer: HOST:PORT, PORT or "
-                         "rerun+http://HOST:PORT/proxy")
+    live = sp.add_mutually_exclusive_group()
+    live.add_argument("--spawn", type=int, nargs="?", const=9876, metavar="PORT",
+                      help="open a Rerun viewer (on PORT, default 9876) and stream the episode live")
+    live.add_argument("--connect", metavar="ADDR",
+                      help="stream the episode to a running viewer: HOST:PORT, PORT or "
+                           "rerun+http://HOST:PORT/proxy")
     sp.set_defaults(func=cmd_episode)
 
     sp = sub.add_parser("learn-curve", help="Fig. 4a: theta against evaluations")
@@ -383,7 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="project the wall time of a whole 'mrta run' of CONFIG from a sample")
     sp.add_argument("--runs", type=int, help="with --experiment: runs per cell to project for")
     sp.add_argument("--dt-study", action="store_true",
-                    help="physics completion times against dt and solver iterations")
+                    help="physics only: completion times against dt and solver iterations")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.set_defaults(func=cmd_bench)
 
@@ -409,6 +465,13 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", help="output folder (default results/<config name>/)")
     sp.set_defaults(func=cmd_calibrate, backend=None)
 
+    sp = sub.add_parser("avoidance-study", help="physics: stalls, contacts and least gap "
+                        "without collisions, with collisions, with ORCA (naive, all-good team)")
+    common(sp, backend=False)
+    sp.add_argument("--episodes", type=int, default=5, help="scenarios per setting (default 5)")
+    sp.add_argument("--json", action="store_true", help="print JSON with every episode")
+    sp.set_defaults(func=cmd_avoidance_study, backend=None)
+
     sp = sub.add_parser("plot", help="redraw the figures of a results folder")
     sp.add_argument("dir")
     sp.set_defaults(func=cmd_plot)
@@ -430,7 +493,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # bad input or an unusable file (missing, unreadable, unwritable, a directory...)
         if args.debug:
             raise
-        sys.stderr.write(f"mrta: error: {_error_message(exc)}\n")
+        sys.stderr.write(f"mrta: error: {_error_message(exc, _config_source(args))}\n")
         return 2
     except KeyboardInterrupt:
         if args.debug:

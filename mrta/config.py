@@ -35,6 +35,13 @@ SHARING = ("none", "gossip")
 OBSTACLE_KINDS = ("box", "cylinder")
 AVOIDANCE_METHODS = ("none", "orca")
 PROFILE_KINDS = ("payload", "weak_motor", "wheel_radius", "low_traction", "battery")
+#: Physical plausibility bound of each profile's ``value`` (the diffbot weighs 2.5 kg, has
+#: 0.05 m wheels and 0.25 N m per wheel): payload kg, torque N m, radius m, friction
+#: coefficient, battery capacity A s.
+PROFILE_VALUE_MAX = {"payload": 25.0, "weak_motor": 2.5, "wheel_radius": 0.5,
+                     "low_traction": 3.0, "battery": 1.0e6}
+#: m between a generated obstacle's centre and the arena edge, beyond its half diagonal
+OBSTACLE_EDGE_CLEARANCE = 1.5
 PROFILE_MODES = ("factor", "physical")
 
 
@@ -191,9 +198,9 @@ class LearningConfig:
 class PhysicsConfig:
     """PyBullet backend settings (used with ``backend: physics``)."""
 
-    dt: float = _f(1.0 / 40.0, lo=0.0, lo_open=True,
+    dt: float = _f(1.0 / 40.0, lo=0.0, lo_open=True, hi=0.1,
                    doc="physics time step, s (factor robots; see mrta bench --dt-study)")
-    profile_dt: float = _f(1.0 / 120.0, lo=0.0, lo_open=True,
+    profile_dt: float = _f(1.0 / 120.0, lo=0.0, lo_open=True, hi=0.1,
                            doc="physics time step for teams with physical profiles, s")
     control_every: int = _f(2, lo=1, doc="physics steps per controller update (20 Hz at dt 1/40)")
     solver_iterations: int = _f(10, lo=1)
@@ -462,8 +469,16 @@ def _check_profiles(cfg: Config) -> None:
         if len(lohi) != 2 or lohi[0] > lohi[1]:
             raise ConfigError(f"profiles.ranges.{kind}: expected [lo, hi] with lo <= hi, "
                               f"got {_show(lohi)}")
+        if lohi[1] > PROFILE_VALUE_MAX[kind]:
+            raise ConfigError(f"profiles.ranges.{kind}: expected values <= "
+                              f"{PROFILE_VALUE_MAX[kind]:g} (physical range), got {_show(lohi)}")
     if not pr.draw:
         raise ConfigError("profiles.draw: expected a non-empty list")
+    for i, r in enumerate(pr.robots):
+        if r.value is not None and r.value > PROFILE_VALUE_MAX[r.profile]:
+            raise ConfigError(f"profiles.robots[{i}].value: expected a value <= "
+                              f"{PROFILE_VALUE_MAX[r.profile]:g} for {r.profile} (physical "
+                              f"range), got {r.value:g}")
     ids = [r.robot for r in pr.robots]
     if len(set(ids)) != len(ids):
         raise ConfigError(f"profiles.robots: expected each robot at most once, got {_show(ids)}")
@@ -495,6 +510,12 @@ def _check_obstacles(cfg: Config) -> None:
     if ob.clearance <= inflate:
         raise ConfigError(f"arena.obstacles.clearance: expected a value > robot.radius + "
                           f"arena.obstacles.margin ({inflate:g} m), got {ob.clearance:g}")
+    room = size - 2.0 * OBSTACLE_EDGE_CLEARANCE  # m left for a generated obstacle's diagonal
+    if ob.density > 0.0 and math.sqrt(2.0) * ob.size_max >= room:
+        raise ConfigError(f"arena.obstacles.size_max: expected a value < (arena.size - 2 x "
+                          f"{OBSTACLE_EDGE_CLEARANCE:g} m) / sqrt(2) = {max(room, 0.0) / math.sqrt(2.0):.3g} m "
+                          f"for generated obstacles (arena.obstacles.density > 0) in an arena of "
+                          f"{size:g} m, got {ob.size_max:g}")
     for i, sh in enumerate(ob.shapes):
         if not (0.0 <= sh.x <= size and 0.0 <= sh.y <= size):
             raise ConfigError(f"arena.obstacles.shapes[{i}]: expected a centre inside the arena "

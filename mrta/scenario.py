@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from mrta.config import Config, RobotProfile
+from mrta.config import Config, ConfigError, RobotProfile
 from mrta.motion.base import Fault, MotionParams, Task, WorldSpec
 from mrta.motion.degradation import FactorChange, RobotSchedule
 from mrta.world import World, make_world
@@ -183,8 +183,11 @@ def _respect_world(cfg: Config, world: World | None, poses: np.ndarray,
             x, y = (float(v) for v in rng.uniform(0.0, size, size=2))
             if accept(x, y):  # type: ignore[operator]
                 return x, y
-        raise ValueError("cannot place a point clear of the obstacles: lower "
-                         "arena.obstacles.density or clearance")
+        raise ConfigError(f"arena.obstacles: expected room for every start pose and target "
+                          f"at least arena.obstacles.clearance ({cfg.arena.obstacles.clearance:g} m) "
+                          f"from the obstacles and start poses {spacing:g} m apart; found no "
+                          f"place in {MAX_REDRAWS} draws (fewer or smaller obstacles, a larger "
+                          f"arena.size or fewer team.n_robots)")
 
     poses = poses.copy()
     for i in range(poses.shape[0]):

@@ -8,12 +8,12 @@ their tasks re-auctioned) and other failures, measures the least distance (m) be
 robot footprints and the share of 0.1 s samples where two footprints touch (< 5 mm), the
 good robots' in-episode actual/bid ratio, and the wall time.
 
-    python -m mrta.experiment.avoidance_study CONFIG [--episodes N] [--json]
+    mrta avoidance-study CONFIG [--episodes N] [--seed S] [--json]
+    (python -m mrta.experiment.avoidance_study ... runs the same command)
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 import math
@@ -26,9 +26,8 @@ import shapely
 from shapely import affinity
 from shapely.geometry import Polygon
 
-from mrta.config import Config, load_config, replace
+from mrta.config import Config, replace
 from mrta.episode import run_episode
-from mrta.errors import MrtaError
 from mrta.motion import make_backend
 from mrta.observers import EpisodeObserver
 from mrta.rng import generator
@@ -148,35 +147,28 @@ def summarize(rows: list[EpisodeStats]) -> dict[str, dict[str, float]]:
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m mrta.experiment.avoidance_study")
-    ap.add_argument("config")
-    ap.add_argument("--episodes", type=int, default=5)
-    ap.add_argument("--json", action="store_true")
-    args = ap.parse_args(argv)
-    logging.basicConfig(level=logging.WARNING)
-    try:
-        cfg = load_config(args.config)
-    except MrtaError as exc:
-        print(f"mrta: error: {exc}", file=sys.stderr)
-        return 2
-    t0 = time.perf_counter()
-    rows = study(cfg, args.episodes)
+def report(rows: list[EpisodeStats], wall_s: float, as_json: bool = False) -> str:
+    """The study as a Markdown table (or JSON with every episode); ``wall_s`` s in total."""
     summary = summarize(rows)
-    if args.json:
-        print(json.dumps({"summary": summary, "episodes": [r.__dict__ for r in rows],
-                          "wall_s": time.perf_counter() - t0}, indent=1))
-    else:
-        print("| setting | stalls / episode | other failures / episode | tasks done | "
-              "least gap m | touching share | actual/bid | RTF |")
-        print("|---|---|---|---|---|---|---|---|")
-        for name, s in summary.items():
-            print(f"| {name} | {s['stalls_per_episode']:.2f} | "
-                  f"{s['other_failures_per_episode']:.2f} | {s['tasks_completed_share']:.3f} | "
-                  f"{s['least_gap_m']:.3f} | {s['touching_share']:.4f} | {s['ratio_mean']:.3f} | "
-                  f"{s['real_time_factor']:.0f} |")
-        print(f"wall {time.perf_counter() - t0:.0f} s")
-    return 0
+    if as_json:
+        return json.dumps({"summary": summary, "episodes": [r.__dict__ for r in rows],
+                           "wall_s": wall_s}, indent=1)
+    lines = ["| setting | stalls / episode | other failures / episode | tasks done | "
+             "least gap m | touching share | actual/bid | RTF |", "|---|---|---|---|---|---|---|---|"]
+    for name, s in summary.items():
+        lines.append(f"| {name} | {s['stalls_per_episode']:.2f} | "
+                     f"{s['other_failures_per_episode']:.2f} | {s['tasks_completed_share']:.3f} | "
+                     f"{s['least_gap_m']:.3f} | {s['touching_share']:.4f} | {s['ratio_mean']:.3f} | "
+                     f"{s['real_time_factor']:.0f} |")
+    lines.append(f"wall {wall_s:.0f} s")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m mrta.experiment.avoidance_study ...`` = ``mrta avoidance-study ...``."""
+    from mrta.cli import main as cli_main
+
+    return cli_main(["avoidance-study", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":

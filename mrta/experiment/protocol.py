@@ -57,6 +57,16 @@ def cell_team(cfg: Config, cell: Cell) -> Team:
     return team
 
 
+def check_buildable(cfg: Config) -> None:
+    """Build the world of ``cfg`` and draw the first cell's evaluation run 0 (poses, targets,
+    factors; no calibration, no episode): raises :class:`~mrta.config.ConfigError` naming
+    the keys when a config that validates cannot be placed (an obstacle covering the arena,
+    obstacles too large for it)."""
+    cell = cells(cfg)[0]
+    team = make_team(cfg, cell.mu, cell.n_poor, generator(cfg.seed, "team", cell.mu, cell.n_poor))
+    make_scenario(cfg, team, generator(cfg.seed, "run", cell.mu, cell.n_poor, 0))
+
+
 class ThetaTrace(EpisodeObserver):
     """Collects (robot, evaluation number of that robot, theta) after every learner update,
     and the time of each (s on the phase's clock: ``offset`` + episode time) in ``times``."""

@@ -15,10 +15,10 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon, box
 
-from mrta.config import ArenaConfig
+from mrta.config import OBSTACLE_EDGE_CLEARANCE, ArenaConfig, ConfigError
 
 GENERATED_HEIGHT = 0.5  # m
-EDGE_CLEARANCE = 1.5  # m between a generated obstacle's centre and the arena edge, beyond its size
+EDGE_CLEARANCE = OBSTACLE_EDGE_CLEARANCE  # m between a generated obstacle and the arena edge
 MAX_GENERATED = 2000  # guard on the number of generated obstacles
 
 
@@ -93,7 +93,9 @@ def generate(arena: ArenaConfig, rng: np.random.Generator) -> list[Obstacle]:
         half = 0.5 * math.hypot(a, b)
         lo, hi = EDGE_CLEARANCE + half, size - EDGE_CLEARANCE - half
         if hi <= lo:
-            raise ValueError(f"arena of {size:g} m too small for obstacles of {ob.size_max:g} m")
+            raise ConfigError(f"arena.obstacles.size_max: expected obstacles that fit the arena "
+                              f"({size:g} m, {EDGE_CLEARANCE:g} m from each edge), got "
+                              f"{ob.size_max:g}")
         x, y = (float(v) for v in rng.uniform(lo, hi, size=2))
         if cylinder:
             o = Obstacle("cylinder", x, y, float(a), float(a), 0.0)
