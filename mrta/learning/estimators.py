@@ -152,10 +152,6 @@ class BayesLogNormal(_Clipped):
     def evidence(self) -> float:
         return self._k
 
-    def posterior_std(self) -> float:
-        """Std of ln f (inf before any evidence)."""
-        return self.sigma / math.sqrt(self._k) if self._k > 0 else math.inf
-
     def observe(self, ratio: float) -> bool:
         if not _valid(ratio):
             return False

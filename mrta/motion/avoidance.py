@@ -19,6 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from mrta.config import AVOIDANCE_METHODS
+from mrta.estimator import wrap_angle
 from mrta.world.obstacles import Obstacle, footprint
 
 __all__ = ["AVOIDANCE_METHODS", "OrcaAvoidance", "OrcaParams", "omni_to_diff"]
@@ -51,7 +52,7 @@ def omni_to_diff(vx: float, vy: float, yaw: float, w_max: float, guarantee_time:
     speed = math.hypot(vx, vy)
     if speed < min_speed:
         return 0.0, 0.0
-    err = (math.atan2(vy, vx) - yaw + math.pi) % (2.0 * math.pi) - math.pi
+    err = wrap_angle(math.atan2(vy, vx) - yaw)
     w = max(-w_max, min(w_max, err / guarantee_time))
     return max(0.0, speed * math.cos(err)), w
 
