@@ -89,6 +89,38 @@ def test_blueprint_is_in_the_file(recorded):
     assert eyes and eyes[0]["columns"]["EyeControls3D:eye_up"][0][0] == [0.0, 1.0, 0.0]
 
 
+def _last(entity: dict, column: str):
+    vals = [v for v in entity["columns"].get(column, []) if v is not None]
+    return vals[-1] if vals else None
+
+
+def test_blueprint_time_ranges_and_camera(recorded, cfg):
+    """Read from the file's blueprint store: every whole-episode plot has an infinite time
+    axis, the map keeps only the recent trails / completed tasks, and the camera looks
+    straight down on the middle of the arena from just above its side length."""
+    path, _, _, _ = recorded
+    bp = read_rrd(path, blueprint=True)
+    view_of = {k: _last(v, "ViewBlueprint:display_name")[0] for k, v in bp.items()
+               if _last(v, "ViewBlueprint:display_name")}
+    axes = {view_of[k.removesuffix("/TimeAxis")]: _last(v, "TimeAxis:view_range")[0]
+            for k, v in bp.items() if k.endswith("/TimeAxis")}
+    for name in ("theta (lines) vs true factor (dots)", "Queue length (tasks)",
+                 "Score = reward / cost", "Team cost (s)", "Team reward"):
+        assert axes[name] == {"start": None, "end": None}, name  # infinite both ends
+    ranges = {k.split("/overrides", 1)[1].removesuffix("/visualizers"):
+              _last(v, "VisibleTimeRanges:ranges") for k, v in bp.items()
+              if k.endswith("/visualizers") and _last(v, "VisibleTimeRanges:ranges")}
+    ns = 1e9
+    assert ranges[L.TRAILS] == [{"timeline": L.TIMELINE,
+                                 "range": {"start": -L.TRAIL_S * ns, "end": 0}}]
+    assert ranges[L.TASKS_DONE] == [{"timeline": L.TIMELINE,
+                                     "range": {"start": -L.DONE_S * ns, "end": 0}}]
+    s = float(cfg.arena.size)
+    eye = [v["columns"] for k, v in bp.items() if k.endswith("/EyeControls3D")][0]
+    np.testing.assert_allclose(eye["EyeControls3D:position"][-1][0], [s / 2, s / 2, 1.08 * s])
+    np.testing.assert_allclose(eye["EyeControls3D:look_target"][-1][0], [s / 2, s / 2, 0.0])
+
+
 def test_robot_arrows_follow_the_exact_kinematic_motion(recorded, cfg):
     """The recorder samples the backend's keyframes itself; at common times its robots
     sit where the engine's own pose samples put them."""
