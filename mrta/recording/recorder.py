@@ -32,6 +32,7 @@ from mrta.observers import AuctionRecord, CompletionRecord, EpisodeObserver, Epi
 from mrta.recording import layout as L
 from mrta.recording import series, writers
 from mrta.recording.blueprints import cached_blueprint
+from mrta.recording.buffer import Flush, RecordingBuffer
 from mrta.recording.writers import Box, Cylinder
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -75,19 +76,21 @@ class RerunRecorder(EpisodeObserver):
         self.path = Path(path) if path is not None else None
         self.cfg = cfg
         self.name = name or (self.path.stem if self.path else f"{cfg.name} episode")
-        self.settings = dict(settings or {})
-        self.thetas0 = None if thetas0 is None else np.asarray(thetas0, dtype=np.float64)
         self.backend = backend
         self._trace = backend is not None and hasattr(backend, "trace_motion")
         if self._trace:
             backend.trace_motion = True
         self.pose_sample_dt = None if self._trace else pose_sample_dt
         #: trail segments join every k-th pose sample (about every 2 s)
-        self.trail_every = max(1, round(2.0 / (TRACE_DT if self._trace else pose_sample_dt)))
+        trail_every = max(1, round(2.0 / (TRACE_DT if self._trace else pose_sample_dt)))
         self._speeds = backend is not None and hasattr(backend, "speed_samples")
-        self.walls = writers.wall_boxes(cfg.arena.size) if (
+        walls = writers.wall_boxes(cfg.arena.size) if (
             cfg.arena.walls and cfg.backend == "physics") else []
-        self.obstacles = list(obstacles)
+        #: everything the writers read (the hooks append to its lists)
+        self.buf = RecordingBuffer(
+            self.name, cfg.seed, dict(settings or {}),
+            None if thetas0 is None else np.asarray(thetas0, dtype=np.float64),
+            walls, list(obstacles), trail_every)
         self.live = spawn is not None or connect is not None
         rid = recording_id or str(uuid.uuid5(uuid.NAMESPACE_URL,
                                              f"{application_id}/{cfg.seed}/{self.name}"))
@@ -105,22 +108,6 @@ class RerunRecorder(EpisodeObserver):
         self._lo = -np.inf  # sim time (s) written up to (live flushes)
         self._last_flush = wall.monotonic()
         self.styled = False  # static styles and scene written (first flush)
-        self._hi = np.inf
-        self.start: EpisodeStart | None = None
-        self.result: EpisodeResult | None = None
-        self.last_time = 0.0
-        # buffers (appended to by the hooks)
-        self.pose_t: list[float] = []
-        self.poses: list[np.ndarray] = []
-        self.speed_t: list[float] = []
-        self.speeds: list[np.ndarray] = []
-        self.task_events: list[tuple[float, int, int, int]] = []  # (t, task, state code, robot)
-        self.auctions: list[AuctionRecord] = []
-        self.completions: list[CompletionRecord] = []
-        self.failures: list[tuple[float, int, str, tuple[int, ...]]] = []
-        self.theta: list[tuple[float, int, float]] = []
-        self.queue: list[tuple[float, int, float]] = []
-        self.score: list[tuple[float, float, float]] = []
 
     def _open_sinks(self, spawn: int | None, connect: str | None) -> None:
         n = self.cfg.team.n_robots
@@ -160,60 +147,61 @@ class RerunRecorder(EpisodeObserver):
 
     # -- hooks (append only) ------------------------------------------------------------
     def on_start(self, start: EpisodeStart) -> None:
-        if self.start is not None:
+        b = self.buf
+        if b.start is not None:
             log.warning("%s: one recorder records one episode; ignoring a second on_start", self.name)
             return
-        self.start = start
-        if self.thetas0 is None:
+        b.start = start
+        if b.thetas0 is None:
             n = len(start.true_factors)
-            self.thetas0 = (np.array(start.true_factors, dtype=np.float64)
+            b.thetas0 = (np.array(start.true_factors, dtype=np.float64)
                             if start.strategy == "known_state" else np.ones(n))
 
     def on_announce(self, time: float, task: Task) -> None:
-        self.task_events.append((time, task.task_id, 0, -1))
-        self.last_time = time
+        self.buf.task_events.append((time, task.task_id, 0, -1))
+        self.buf.last_time = time
         if self.live:
             self._maybe_flush(time)
 
     def on_auction(self, record: AuctionRecord) -> None:
-        self.auctions.append(record)
+        self.buf.auctions.append(record)
         w = -1 if record.winner is None else record.winner
-        self.task_events.append((record.time, record.task.task_id, 1 if w >= 0 else 3, w))
-        self.last_time = record.time
+        self.buf.task_events.append((record.time, record.task.task_id, 1 if w >= 0 else 3, w))
+        self.buf.last_time = record.time
 
     def on_completion(self, record: CompletionRecord) -> None:
-        self.completions.append(record)
-        self.task_events.append((record.time, record.task_id, 2, record.robot))
-        self.last_time = record.time
+        self.buf.completions.append(record)
+        self.buf.task_events.append((record.time, record.task_id, 2, record.robot))
+        self.buf.last_time = record.time
 
     def on_failure(self, time: float, robot: int, reason: str, task_ids: tuple[int, ...]) -> None:
-        self.failures.append((time, robot, reason, task_ids))
-        self.last_time = time
+        self.buf.failures.append((time, robot, reason, task_ids))
+        self.buf.last_time = time
 
     def on_theta(self, time: float, robot: int, theta: float) -> None:
-        self.theta.append((time, robot, theta))
+        self.buf.theta.append((time, robot, theta))
 
     def on_queue(self, time: float, robot: int, length: int) -> None:
-        self.queue.append((time, robot, float(length)))
+        self.buf.queue.append((time, robot, float(length)))
 
     def on_score(self, time: float, total_cost: float, total_reward: float) -> None:
-        self.score.append((time, total_cost, total_reward))
+        self.buf.score.append((time, total_cost, total_reward))
 
     def on_poses(self, time: float, poses: np.ndarray) -> None:
         if self._trace:  # sampled for another observer: the keyframes are exact already
             return
-        self.pose_t.append(time)
-        self.poses.append(np.array(poses[:, :3], dtype=np.float64))
+        self.buf.pose_t.append(time)
+        self.buf.poses.append(np.array(poses[:, :3], dtype=np.float64))
         if self._speeds:
-            self.speed_t.append(time)
-            self.speeds.append(np.asarray(self.backend.speed_samples(), dtype=np.float64))
-        self.last_time = time
+            self.buf.speed_t.append(time)
+            self.buf.speeds.append(np.asarray(self.backend.speed_samples(), dtype=np.float64))
+        self.buf.last_time = time
         if self.live:
             self._maybe_flush(time)
 
     def on_end(self, result: EpisodeResult) -> None:
-        self.result = result
-        self.last_time = max(self.last_time, result.sim_time)
+        self.buf.result = result
+        self.buf.last_time = max(self.buf.last_time, result.sim_time)
         self._write_final()
 
     def close(self) -> None:
@@ -242,60 +230,41 @@ class RerunRecorder(EpisodeObserver):
             keys = self.backend.motion_trace() or []
             if not keys:
                 return np.zeros(0), np.zeros((0, 0, 3))
-            grid = np.arange(0.0, self.last_time + 1e-9, TRACE_DT)
-            if len(grid) == 0 or grid[-1] < self.last_time:
-                grid = np.append(grid, self.last_time)
+            end = self.buf.last_time
+            grid = np.arange(0.0, end + 1e-9, TRACE_DT)
+            if len(grid) == 0 or grid[-1] < end:
+                grid = np.append(grid, end)
             out = np.empty((len(grid), len(keys), 3))
             for i, k in enumerate(keys):
                 out[:, i, 0] = np.interp(grid, k[:, 0], k[:, 1])
                 out[:, i, 1] = np.interp(grid, k[:, 0], k[:, 2])
                 out[:, i, 2] = np.interp(grid, k[:, 0], np.unwrap(k[:, 3]))
             return grid, out
-        if not self.poses:
+        if not self.buf.poses:
             return np.zeros(0), np.zeros((0, 0, 3))
-        return np.asarray(self.pose_t), np.stack(self.poses)
-
-    def pose_at(self, robot: int, t: float) -> tuple[float, float, float]:
-        """Pose of ``robot`` at ``t`` s (the latest sample at or before t)."""
-        ts, p = self.pose_samples()
-        if len(ts) == 0:
-            assert self.start is not None
-            x, y, yaw = self.start.initial_poses[robot]
-            return float(x), float(y), float(yaw)
-        j = max(0, int(np.searchsorted(ts, t + 1e-9)) - 1)
-        x, y, yaw = p[j, robot]
-        return float(x), float(y), float(yaw)
+        return np.asarray(self.buf.pose_t), np.stack(self.buf.poses)
 
     # -- writing ------------------------------------------------------------------------
-    def window(self, times: np.ndarray | Sequence[float]) -> np.ndarray:
-        """Mask of the times (s) that belong to the current flush."""
-        t = np.asarray(times, dtype=np.float64)
-        return (t > self._lo) & (t <= self._hi)
-
     def _maybe_flush(self, now: float) -> None:
-        if wall.monotonic() - self._last_flush >= FLUSH_WALL_S and self.start is not None:
+        if wall.monotonic() - self._last_flush >= FLUSH_WALL_S and self.buf.start is not None:
             self._write(hi=np.nextafter(now, -np.inf))
             self._last_flush = wall.monotonic()
-
-    @property
-    def final(self) -> bool:
-        """True while writing the last flush (episode ended or recorder closed)."""
-        return bool(self._hi == np.inf)
 
     def _write_final(self) -> None:
         if self._final:
             return
         self._final = True
-        if self.start is None:
+        if self.buf.start is None:
             log.warning("%s: episode never started; the recording holds no data", self.name)
             return
         self._write(hi=np.inf)
 
     def _write(self, hi: float) -> None:
-        self._hi = hi
+        out = Flush(self.rec, self._lo, hi, self.styled)
+        self.buf.sample_t, self.buf.sample_p = self.pose_samples()
         for part in series.PARTS[:1] + writers.PARTS + series.PARTS[1:]:  # card first
             try:
-                part(self)
+                part(self.buf, out)
             except Exception:  # keep the other parts; the file must still be finalised
                 log.exception("%s: could not write %s", self.name, part.__name__)
         self.styled = True

@@ -12,7 +12,7 @@ import rerun as rr
 from mrta.recording import layout as L
 
 if TYPE_CHECKING:  # pragma: no cover
-    from mrta.recording.recorder import RerunRecorder
+    from mrta.recording.buffer import Flush
 
 
 def tcol(times: Sequence[float] | np.ndarray) -> list[rr.TimeColumn]:
@@ -31,25 +31,25 @@ def strips_array(segs: np.ndarray) -> pa.Array:
     return pa.ListArray.from_arrays(offsets, values, type=dtype)
 
 
-def send_rows(r: RerunRecorder, path: str, archetype: Any, times: Sequence[float] | np.ndarray,
+def send_rows(out: Flush, path: str, archetype: Any, times: Sequence[float] | np.ndarray,
               counts: Sequence[int] | np.ndarray | None = None, **fields: Any) -> None:
-    """Send the rows of ``times`` that fall in the recorder's current flush window.
+    """Send the rows of ``times`` that fall in the window of the flush ``out``.
 
     counts: instances per row (None: one per row, unpartitioned); fields: flat
     per-instance arrays (numpy, Arrow or lists) passed to ``archetype.columns``.
     """
     t = np.asarray(times, dtype=np.float64)
-    mask = r.window(t)
+    mask = out.window(t)
     if not mask.any():
         return
     if counts is None:
         sel = {k: _take(v, mask) for k, v in fields.items()}
-        r.rec.send_columns(path, indexes=tcol(t[mask]), columns=archetype.columns(**sel))
+        out.rec.send_columns(path, indexes=tcol(t[mask]), columns=archetype.columns(**sel))
         return
     c = np.asarray(counts, dtype=np.int64)
     inst = np.repeat(mask, c)
     sel = {k: _take(v, inst) for k, v in fields.items()}
-    r.rec.send_columns(path, indexes=tcol(t[mask]),
+    out.rec.send_columns(path, indexes=tcol(t[mask]),
                        columns=archetype.columns(**sel).partition(c[mask]))
 
 

@@ -16,7 +16,7 @@ from mrta.recording import layout as L
 from mrta.recording.rows import send_rows
 
 if TYPE_CHECKING:  # pragma: no cover
-    from mrta.recording.recorder import RerunRecorder
+    from mrta.recording.buffer import Flush, RecordingBuffer
 
 def _held(n: int, start: np.ndarray, updates: list[tuple[float, int, float]],
           end: float) -> tuple[np.ndarray, np.ndarray]:
@@ -34,55 +34,55 @@ def _held(n: int, start: np.ndarray, updates: list[tuple[float, int, float]],
     return times, vals
 
 
-def _send(r: RerunRecorder, path: str, times: np.ndarray, values: np.ndarray) -> None:
-    send_rows(r, path, rr.Scalars, times, [values.shape[1]] * len(times),
+def _send(out: Flush, path: str, times: np.ndarray, values: np.ndarray) -> None:
+    send_rows(out, path, rr.Scalars, times, [values.shape[1]] * len(times),
               scalars=values.reshape(-1))
 
 
-def write_metrics(r: RerunRecorder) -> None:
+def write_metrics(b: RecordingBuffer, out: Flush) -> None:
     """theta (from t = 0) and true factor (dots) per robot, queue lengths (steps), team
     cost, reward and score."""
-    st = r.start
+    st = b.start
     assert st is not None
     n = len(st.true_factors)
-    end = r.last_time if r.final else 0.0
-    theta0 = r.thetas0 if r.thetas0 is not None else np.ones(n)
-    thetas = list(r.theta)
-    if r.result is not None:
-        thetas += [(r.result.sim_time, i, float(x)) for i, x in enumerate(r.result.thetas)]
+    end = b.last_time if out.final else 0.0
+    theta0 = b.thetas0 if b.thetas0 is not None else np.ones(n)
+    thetas = list(b.theta)
+    if b.result is not None:
+        thetas += [(b.result.sim_time, i, float(x)) for i, x in enumerate(b.result.thetas)]
     t, v = _held(n, theta0, thetas, end)
-    _send(r, L.THETA, t, v)
-    if r.final:  # dots of the true factor over the whole episode
+    _send(out, L.THETA, t, v)
+    if out.final:  # dots of the true factor over the whole episode
         k = 40
         tf = np.linspace(0.0, max(end, 1.0), k)
-        _send(r, L.TRUE_FACTOR, tf, np.tile(np.asarray(st.true_factors, dtype=np.float64), (k, 1)))
-    t, v = _held(n, np.zeros(n), r.queue, end)
-    _send(r, L.QUEUE, t, v)
-    sc = list(r.score)
-    if r.result is not None:
-        sc.append((r.result.sim_time, r.result.total_cost, r.result.total_reward))
+        _send(out, L.TRUE_FACTOR, tf, np.tile(np.asarray(st.true_factors, dtype=np.float64), (k, 1)))
+    t, v = _held(n, np.zeros(n), b.queue, end)
+    _send(out, L.QUEUE, t, v)
+    sc = list(b.score)
+    if b.result is not None:
+        sc.append((b.result.sim_time, b.result.total_cost, b.result.total_reward))
     if sc:
         a = np.asarray(sc, dtype=np.float64)
         score = np.where(a[:, 1] > 0, a[:, 2] / np.maximum(a[:, 1], 1e-12), 0.0)
         for path, vals in ((L.TEAM_COST, a[:, 1]), (L.TEAM_REWARD, a[:, 2]), (L.TEAM_SCORE, score)):
-            send_rows(r, path, rr.Scalars, a[:, 0], scalars=vals)
+            send_rows(out, path, rr.Scalars, a[:, 0], scalars=vals)
 
 
-def write_speeds(r: RerunRecorder) -> None:
+def write_speeds(b: RecordingBuffer, out: Flush) -> None:
     """Physics: commanded, wheel and body forward speed per robot (m/s)."""
-    if not r.speed_t:
+    if not b.speed_t:
         return
-    t = np.asarray(r.speed_t)
-    s = np.stack(r.speeds)  # (m, n, 3)
+    t = np.asarray(b.speed_t)
+    s = np.stack(b.speeds)  # (m, n, 3)
     for i in range(s.shape[1]):
         path = L.speed_path(i)
-        send_rows(r, path, rr.Scalars, t, [3] * len(t), scalars=s[:, i, :].reshape(-1))
+        send_rows(out, path, rr.Scalars, t, [3] * len(t), scalars=s[:, i, :].reshape(-1))
 
 
-def write_events(r: RerunRecorder) -> None:
+def write_events(b: RecordingBuffer, out: Flush) -> None:
     """TextLog: awards (winner first), completions, failures, the end; time order."""
     rows: list[tuple[float, int, str, str]] = []  # (t, order, level, text)
-    for a in r.auctions:
+    for a in b.auctions:
         re = "re-auction " if a.reauction else ""
         if a.winner is None:
             rows.append((a.time, len(rows), "WARN", f"{re}T{a.task.task_id}: no robot in range, task lost"))
@@ -93,41 +93,41 @@ def write_events(r: RerunRecorder) -> None:
         rows.append((a.time, len(rows), "INFO",
                      f"{re}T{a.task.task_id} -> R{a.winner}: {a.adjusted_bids[a.winner]:.0f} s "
                      f"(raw {a.raw_bids[a.winner]:.0f} s{runner}; {len(a.bidders)} bids, by R{a.auctioneer})"))
-    for c in r.completions:
+    for c in b.completions:
         rows.append((c.time, len(rows), "INFO",
                      f"T{c.task_id} done by R{c.robot}: {c.actual:.0f} s, bid {c.raw_bid:.0f} s "
                      f"(x{c.ratio:.2f})"))
-    for t, robot, reason, tasks in r.failures:
+    for t, robot, reason, tasks in b.failures:
         lost = ", ".join(f"T{k}" for k in tasks) or "none"
         rows.append((t, len(rows), "ERROR", f"R{robot} FAILED ({reason}); re-auction {lost}"))
-    if not r.final:
+    if not out.final:
         pass
-    elif r.result is None:
-        rows.append((r.last_time, len(rows), "ERROR", "episode interrupted: recording ends here"))
+    elif b.result is None:
+        rows.append((b.last_time, len(rows), "ERROR", "episode interrupted: recording ends here"))
     else:
-        res = r.result
+        res = b.result
         rows.append((res.sim_time, len(rows), "INFO",
                      f"episode end: score {res.score:.5f}, {res.tasks_completed}/{res.tasks_total} tasks"))
     rows.sort(key=lambda x: (x[0], x[1]))
-    send_rows(r, L.EVENTS, rr.TextLog, [x[0] for x in rows], text=[x[3] for x in rows],
+    send_rows(out, L.EVENTS, rr.TextLog, [x[0] for x in rows], text=[x[3] for x in rows],
               level=[x[2] for x in rows])
 
 
-def episode_markdown(r: RerunRecorder) -> str:
+def episode_markdown(b: RecordingBuffer) -> str:
     """The episode card: identity, settings and (once ended) the result."""
-    st = r.start
+    st = b.start
     assert st is not None
     n = len(st.true_factors)
     comm = "unlimited" if st.comm_range is None else f"{st.comm_range:g} m"
-    extra = "".join(f" · {k} {v}" for k, v in r.settings.items())
-    lines = [f"**{r.name}**", "",
-             f"seed {r.cfg.seed}{extra} · {n} robots · {len(st.tasks)} tasks · arena "
+    extra = "".join(f" · {k} {v}" for k, v in b.settings.items())
+    lines = [f"**{b.name}**", "",
+             f"seed {b.seed}{extra} · {n} robots · {len(st.tasks)} tasks · arena "
              f"{st.arena_size:g} m · comm {comm}", ""]
-    th0 = r.thetas0 if r.thetas0 is not None else np.ones(n)
+    th0 = b.thetas0 if b.thetas0 is not None else np.ones(n)
     lines += ["| | " + " | ".join(L.robot_names(n)) + " |", "|---" * (n + 1) + "|",
               "| true f | " + " | ".join(f"{f:.2f}" for f in st.true_factors) + " |",
               "| theta 0 | " + " | ".join(f"{x:.2f}" for x in th0) + " |"]
-    res = r.result
+    res = b.result
     if res is not None:
         lines += ["| theta end | " + " | ".join(f"{x:.2f}" for x in res.thetas) + " |",
                   "| tasks | " + " | ".join(str(k) for k in res.robot_tasks) + " |", "",
@@ -141,13 +141,13 @@ def episode_markdown(r: RerunRecorder) -> str:
     return "\n".join(lines)
 
 
-def write_episode(r: RerunRecorder) -> None:
-    if r.styled and not r.final:
+def write_episode(b: RecordingBuffer, out: Flush) -> None:
+    if out.styled and not out.final:
         return
-    r.rec.log(L.EPISODE, rr.TextDocument(episode_markdown(r), media_type="text/markdown"),
+    out.rec.log(L.EPISODE, rr.TextDocument(episode_markdown(b), media_type="text/markdown"),
               static=True)
 
 
 
-PARTS: tuple[Callable[[RerunRecorder], None], ...] = (
+PARTS: tuple[Callable[[RecordingBuffer, Flush], None], ...] = (
     write_episode, write_metrics, write_speeds, write_events)

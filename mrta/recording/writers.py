@@ -19,7 +19,7 @@ from mrta.recording import layout as L
 from mrta.recording.rows import send_rows, strips_array
 
 if TYPE_CHECKING:  # pragma: no cover
-    from mrta.recording.recorder import RerunRecorder
+    from mrta.recording.buffer import Flush, RecordingBuffer
 
 BODY_HALF = 0.1  # m, half height of a drawn robot body
 
@@ -79,84 +79,84 @@ def write_shapes(rec: rr.RecordingStream, path: str, shapes: Sequence[Box | Cyli
             lengths=[c.height for c in cyls], colors=[colour], fill_mode="solid"), static=True)
 
 
-def write_scene(r: RerunRecorder) -> None:
+def write_scene(b: RecordingBuffer, out: Flush) -> None:
     """Static arena outline, walls and obstacles; robot colours and labels (grey and
     ``R2 FAILED`` from a robot's failure on, plus a red cross where it stopped)."""
-    st = r.start
+    st = b.start
     assert st is not None
     s = float(st.arena_size)
-    rec = r.rec
+    rec = out.rec
     n = len(st.true_factors)
     size = L.marker_length(s, float(st.robot_radius))
     cols = np.array([L.robot_colour(i, n) for i in range(n)], dtype=np.uint8)
     names = L.robot_names(n)
-    if not r.styled:
+    if not out.styled:
         outline = np.array([[0, 0, 0], [s, 0, 0], [s, s, 0], [0, s, 0], [0, 0, 0]], dtype=np.float64)
         rec.log(L.ARENA, rr.LineStrips3D([outline], colors=[(150, 150, 150)], radii=[-1.0]),
                 static=True)
-        if r.walls:
-            write_shapes(rec, L.WALLS, r.walls, (130, 130, 130))
-        shapes = [*r.obstacles, *obstacle_shapes(st.obstacles)]
+        if b.walls:
+            write_shapes(rec, L.WALLS, b.walls, (130, 130, 130))
+        shapes = [*b.obstacles, *obstacle_shapes(st.obstacles)]
         if shapes:
             write_shapes(rec, L.OBSTACLES, shapes, L.OBSTACLE_COLOUR)
     times, col_rows, lab_rows = [0.0], [cols.copy()], [list(names)]
-    for t, robot, _, _ in sorted(r.failures):
+    for t, robot, _, _ in sorted(b.failures):
         c, lab = col_rows[-1].copy(), list(lab_rows[-1])
         c[robot] = L.FAILED_ROBOT
         lab[robot] = f"R{robot} FAILED"
         times.append(t)
         col_rows.append(c)
         lab_rows.append(lab)
-    send_rows(r, L.ROBOTS, rr.Arrows3D, times, [n] * len(times), colors=np.concatenate(col_rows),
+    send_rows(out, L.ROBOTS, rr.Arrows3D, times, [n] * len(times), colors=np.concatenate(col_rows),
               labels=[x for row in lab_rows for x in row])
-    if r.failures:
-        _write_failed_marks(r, 0.6 * size)
+    if b.failures:
+        _write_failed_marks(b, out, 0.6 * size)
 
 
-def _write_failed_marks(r: RerunRecorder, size: float) -> None:
+def _write_failed_marks(b: RecordingBuffer, out: Flush, size: float) -> None:
     t_list, strips = [], []
-    for t, robot, _, _ in sorted(r.failures):
-        x, y, _ = r.pose_at(robot, t)
-        for a, b in (((-1, -1), (1, 1)), ((-1, 1), (1, -1))):
-            strips.append([[x + a[0] * size, y + a[1] * size, 0.3], [x + b[0] * size, y + b[1] * size, 0.3]])
+    for t, robot, _, _ in sorted(b.failures):
+        x, y, _ = b.pose_at(robot, t)
+        for u, v in (((-1, -1), (1, 1)), ((-1, 1), (1, -1))):
+            strips.append([[x + u[0] * size, y + u[1] * size, 0.3], [x + v[0] * size, y + v[1] * size, 0.3]])
         t_list.append(t)
     # latest-at: each row holds every cross drawn so far
     rows = [np.asarray(strips[: 2 * (k + 1)], dtype=np.float64) for k in range(len(t_list))]
-    send_rows(r, L.FAILED, rr.LineStrips3D, t_list, [len(x) for x in rows],
+    send_rows(out, L.FAILED, rr.LineStrips3D, t_list, [len(x) for x in rows],
               strips=strips_array(np.concatenate(rows)))
 
 
-def write_poses(r: RerunRecorder) -> None:
+def write_poses(b: RecordingBuffer, out: Flush) -> None:
     """Robots as arrows (position and heading; one row per pose sample, all robots per
     row) and the trail: segments between every ``trail_every``-th sample, shown for the
     last ``L.TRAIL_S`` s."""
-    t, p = r.pose_samples()
+    t, p = b.sample_t, b.sample_p
     if len(t) == 0:
         return
     m, n = p.shape[0], p.shape[1]
-    st = r.start
+    st = b.start
     assert st is not None
     size = L.marker_length(float(st.arena_size), float(st.robot_radius))
     flat = p.reshape(-1, 3)
     yaw = flat[:, 2]
     vec = np.column_stack([size * np.cos(yaw), size * np.sin(yaw), np.zeros_like(yaw)])
     origin = np.column_stack([flat[:, 0], flat[:, 1], np.full(len(flat), 0.2)]) - 0.5 * vec
-    send_rows(r, L.ROBOTS, rr.Arrows3D, t, [n] * m, origins=origin, vectors=vec)
-    k = r.trail_every
+    send_rows(out, L.ROBOTS, rr.Arrows3D, t, [n] * m, origins=origin, vectors=vec)
+    k = b.trail_every
     if m > k:
         ground = p[::k, :, :].copy()
         ground[:, :, 2] = 0.02
         segs = np.stack([ground[:-1], ground[1:]], axis=2).reshape(-1, 2, 3)  # ((m'-1)*n, 2, 3)
         cols = np.array([L.robot_colour(i, n) for i in range(n)], dtype=np.uint8)
-        send_rows(r, L.TRAILS, rr.LineStrips3D, t[::k][1:], [n] * (len(ground) - 1),
+        send_rows(out, L.TRAILS, rr.LineStrips3D, t[::k][1:], [n] * (len(ground) - 1),
                   strips=strips_array(segs), colors=np.tile(cols, (len(ground) - 1, 1)))
 
 
-def write_tasks(r: RerunRecorder) -> None:
+def write_tasks(b: RecordingBuffer, out: Flush) -> None:
     """Task markers: open tasks (announced white, assigned grey with ``T12>R3``) as
     snapshots at every change; completed tasks as one point each at their completion time
     (the map shows the last ``L.DONE_S`` s); tasks nobody could take as persistent crosses."""
-    st = r.start
+    st = b.start
     assert st is not None
     if not st.tasks:
         return
@@ -165,7 +165,7 @@ def write_tasks(r: RerunRecorder) -> None:
     ids = ids[order]
     xyz = np.array([[t.x, t.y, 0.05] for t in st.tasks], dtype=np.float64).reshape(-1, 3)[order]
     big = 1e18
-    ev = np.asarray(r.task_events, dtype=np.float64).reshape(-1, 4)  # (t, task, code, robot)
+    ev = np.asarray(b.task_events, dtype=np.float64).reshape(-1, 4)  # (t, task, code, robot)
     j = np.searchsorted(ids, ev[:, 1].astype(np.int64))
     code, order_ = ev[:, 2].astype(np.int64), np.arange(len(ev))
     announced = np.full(len(ids), big)
@@ -190,14 +190,14 @@ def write_tasks(r: RerunRecorder) -> None:
     names = pa.array([x for k, w in zip(ids, winner) for x in (f"T{k}", f"T{k}>R{w}")],
                      type=pa.utf8())
     palette = np.array([L.STATE_COLOURS["announced"], L.STATE_COLOURS["assigned"]], dtype=np.uint8)
-    send_rows(r, L.TASKS_OPEN, rr.Points3D, times, vis.sum(axis=1), positions=xyz[cols],
+    send_rows(out, L.TASKS_OPEN, rr.Points3D, times, vis.sum(axis=1), positions=xyz[cols],
               colors=palette[is_assigned.astype(np.int64)], labels=names.take(pa.array(which)))
-    done = [(t, tid) for t, tid, code, _ in r.task_events if code == 2]
+    done = [(t, tid) for t, tid, code, _ in b.task_events if code == 2]
     if done:
         dj = np.searchsorted(ids, [d[1] for d in done])
-        send_rows(r, L.TASKS_DONE, rr.Points3D, [d[0] for d in done], [1] * len(done),
+        send_rows(out, L.TASKS_DONE, rr.Points3D, [d[0] for d in done], [1] * len(done),
                   positions=xyz[dj])
-    failed = [(t, tid) for t, tid, code, _ in r.task_events if code == 3]
+    failed = [(t, tid) for t, tid, code, _ in b.task_events if code == 3]
     if failed:
         fj = np.searchsorted(ids, [f[1] for f in failed])
         d = 0.4
@@ -205,9 +205,9 @@ def write_tasks(r: RerunRecorder) -> None:
                         + [[[x - d, y + d, 0.05], [x + d, y - d, 0.05]] for x, y, _ in xyz[fj]])
         k = len(fj)
         rows_idx = [np.r_[0:j + 1, k:k + j + 1] for j in range(k)]  # every cross so far
-        send_rows(r, L.TASKS_FAILED, rr.LineStrips3D, [f[0] for f in failed],
+        send_rows(out, L.TASKS_FAILED, rr.LineStrips3D, [f[0] for f in failed],
                   [len(i) for i in rows_idx],
                   strips=strips_array(np.concatenate([segs[i] for i in rows_idx])))
 
 
-PARTS: tuple[Callable[[RerunRecorder], None], ...] = (write_scene, write_poses, write_tasks)
+PARTS: tuple[Callable[[RecordingBuffer, Flush], None], ...] = (write_scene, write_poses, write_tasks)

@@ -1,0 +1,87 @@
+"""What the recording writers read: the buffered episode and the flush being written.
+
+:class:`RecordingBuffer` holds the facts of the recording (name, settings, drawn shapes)
+and everything the recorder's hooks appended; :class:`Flush` is one write to the stream
+(the sim-time window it covers). The writers (``writers.PARTS``, ``series.PARTS``) are
+functions ``part(buf, out)`` of these two, independent of the recorder. Units: s, m, rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import rerun as rr
+
+if TYPE_CHECKING:  # pragma: no cover
+    from mrta.observers import AuctionRecord, CompletionRecord, EpisodeStart
+    from mrta.recording.writers import Box, Cylinder
+    from mrta.records import EpisodeResult
+
+
+@dataclass
+class RecordingBuffer:
+    """The buffered episode of one recording.
+
+    thetas0: (n,) each robot's theta at t = 0; trail_every: trail segments join every
+    k-th pose sample. The lists are appended to by the recorder's hooks; ``sample_t`` (m,) s
+    and ``sample_p`` (m, n, 3) (x m, y m, yaw rad) are the pose samples the recorder
+    computed for the current write.
+    """
+
+    name: str
+    seed: int
+    settings: dict[str, Any] = field(default_factory=dict)
+    thetas0: np.ndarray | None = None
+    walls: list[Box] = field(default_factory=list)
+    obstacles: list[Box | Cylinder] = field(default_factory=list)
+    trail_every: int = 1
+    start: EpisodeStart | None = None
+    result: EpisodeResult | None = None
+    last_time: float = 0.0
+    pose_t: list[float] = field(default_factory=list)
+    poses: list[np.ndarray] = field(default_factory=list)
+    speed_t: list[float] = field(default_factory=list)
+    speeds: list[np.ndarray] = field(default_factory=list)
+    task_events: list[tuple[float, int, int, int]] = field(default_factory=list)
+    """(t, task, state code 0 announced / 1 awarded / 2 completed / 3 lost, robot)"""
+    auctions: list[AuctionRecord] = field(default_factory=list)
+    completions: list[CompletionRecord] = field(default_factory=list)
+    failures: list[tuple[float, int, str, tuple[int, ...]]] = field(default_factory=list)
+    theta: list[tuple[float, int, float]] = field(default_factory=list)
+    queue: list[tuple[float, int, float]] = field(default_factory=list)
+    score: list[tuple[float, float, float]] = field(default_factory=list)
+    sample_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    sample_p: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+
+    def pose_at(self, robot: int, t: float) -> tuple[float, float, float]:
+        """Pose of ``robot`` at ``t`` s (the latest sample at or before t)."""
+        if len(self.sample_t) == 0:
+            assert self.start is not None
+            x, y, yaw = self.start.initial_poses[robot]
+            return float(x), float(y), float(yaw)
+        j = max(0, int(np.searchsorted(self.sample_t, t + 1e-9)) - 1)
+        x, y, yaw = self.sample_p[j, robot]
+        return float(x), float(y), float(yaw)
+
+
+@dataclass
+class Flush:
+    """One write to ``rec``: rows with sim time in (lo, hi] s; ``styled``: static styles
+    and scene already written by an earlier flush."""
+
+    rec: rr.RecordingStream
+    lo: float
+    hi: float
+    styled: bool
+
+    @property
+    def final(self) -> bool:
+        """True for the last flush (episode ended or recorder closed)."""
+        return bool(self.hi == np.inf)
+
+    def window(self, times: Any) -> np.ndarray:
+        """Mask of the times (s) that belong to this flush."""
+        t = np.asarray(times, dtype=np.float64)
+        return (t > self.lo) & (t <= self.hi)
