@@ -70,5 +70,5 @@ def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, recor
     if scale:
         from mrta.experiment.scaling import scaling_bench
 
-        doc["scaling"] = scaling_bench(cfg)
+        doc.update(scaling_bench(cfg))  # top-level "series" (the output contract)
     return doc

@@ -221,21 +221,26 @@ def plot_calibration(doc: dict[str, Any], path: Path) -> Path:
 
 
 def plot_scaling(doc: dict[str, Any], path: Path) -> Path:
-    """Episode wall time (s) against team size and tasks per robot, log-log, with the
-    fitted growth order (slope) of each series."""
+    """Episode CPU time on one core (s) against team size and tasks per robot, log-log,
+    with the fitted growth order (exponent) of each series."""
     series = doc["series"]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    labels = {"constant_density": "kinematic, constant density (arena area ~ team)",
+              "kinematic_n_robots": "kinematic, fixed 50 m arena",
+              "physics_n_robots": "physics, fixed arena, 2 tasks/robot",
+              "kinematic_tasks_per_robot": "kinematic, 6 robots"}
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     for s in series:
         ax = axes[0] if s["vary"] == "n_robots" else axes[1]
         xs = [p["size"] for p in s["points"]]
-        ys = [p["wall_s"] for p in s["points"]]
-        ax.loglog(xs, ys, "o-", label=f"{s['backend']} ({s['note']}): slope {s['slope']:.2f}")
-    axes[0].set_xlabel("robots on the team")
+        ys = [p.get("seconds", p["wall_s"]) for p in s["points"]]
+        name = labels.get(s.get("name", ""), f"{s['backend']} ({s['note']})")
+        ax.loglog(xs, ys, "o-", label=f"{name}: exponent {s.get('exponent', s['slope']):.2f}")
+    axes[0].set_xlabel("robots on the team (50 tasks each unless stated)")
     axes[1].set_xlabel("tasks per robot (6 robots)")
     for ax in axes:
-        ax.set_ylabel("wall time per episode, s")
+        ax.set_ylabel("CPU time per episode, s")
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left")
     fig.suptitle("Episode cost against problem size (one core)")
     fig.tight_layout()
     return _save(fig, path)

@@ -95,9 +95,11 @@ def project_experiment(cfg: Config, runs: int | None = None, workers: int | None
                            "runs": runs, "workers": workers, "cells": len(grid),
                            "strategies": strategies, "episodes_sampled": len(measured),
                            "sample_wall_s": sample_wall, **_project(cfg, per_job, runs, workers)}
-    out["projected_wall_s_by_runs"] = {
-        str(n): _project(cfg, per_job, n, workers)["projected_wall_s"]
-        for n in sorted({1, 10, 100, runs, cfg.experiment.runs})}
+    by_runs = {n: _project(cfg, per_job, n, workers)
+               for n in sorted({1, 10, 100, runs, cfg.experiment.runs})}
+    out["projected_wall_s_by_runs"] = {str(n): p["projected_wall_s"] for n, p in by_runs.items()}
+    out["projected_wall_s_cpu_by_runs"] = {str(n): p["projected_wall_s_cpu"]
+                                           for n, p in by_runs.items()}
     hours = out["projected_wall_s"] / 3600.0
     out["advice"] = (f"about {hours:.1f} h on {workers} local worker(s)"
                      + ("; consider --executor ray on more cores" if hours > RAY_ADVICE_H else ""))
