@@ -192,20 +192,20 @@ def write_tasks(b: RecordingBuffer, out: Flush) -> None:
     palette = np.array([L.STATE_COLOURS["announced"], L.STATE_COLOURS["assigned"]], dtype=np.uint8)
     send_rows(out, L.TASKS_OPEN, rr.Points3D, times, vis.sum(axis=1), positions=xyz[cols],
               colors=palette[is_assigned.astype(np.int64)], labels=names.take(pa.array(which)))
-    done = [(t, tid) for t, tid, code, _ in b.task_events if code == 2]
-    if done:
-        dj = np.searchsorted(ids, [d[1] for d in done])
-        send_rows(out, L.TASKS_DONE, rr.Points3D, [d[0] for d in done], [1] * len(done),
-                  positions=xyz[dj])
-    failed = [(t, tid) for t, tid, code, _ in b.task_events if code == 3]
-    if failed:
-        fj = np.searchsorted(ids, [f[1] for f in failed])
+    is_done = code == 2
+    if is_done.any():
+        send_rows(out, L.TASKS_DONE, rr.Points3D, ev[is_done, 0],
+                  np.ones(int(is_done.sum()), dtype=np.int64), positions=xyz[j[is_done]])
+    is_lost = code == 3
+    if is_lost.any():
+        fj = j[is_lost]
+        failed = ev[is_lost, 0]
         d = 0.4
         segs = np.array([[[x - d, y - d, 0.05], [x + d, y + d, 0.05]] for x, y, _ in xyz[fj]]
                         + [[[x - d, y + d, 0.05], [x + d, y - d, 0.05]] for x, y, _ in xyz[fj]])
         k = len(fj)
         rows_idx = [np.r_[0:j + 1, k:k + j + 1] for j in range(k)]  # every cross so far
-        send_rows(out, L.TASKS_FAILED, rr.LineStrips3D, [f[0] for f in failed],
+        send_rows(out, L.TASKS_FAILED, rr.LineStrips3D, failed,
                   [len(i) for i in rows_idx],
                   strips=strips_array(np.concatenate([segs[i] for i in rows_idx])))
 
