@@ -6,7 +6,9 @@ PyBullet, and for each driving robot with another robot within ``neighbor_dist``
 its command by the ORCA velocity (:mod:`mrta.motion.avoidance`) toward its current waypoint,
 mapped to (v, omega) and then to wheel speeds under the same limits as the controller.
 Robots alone keep the controller's command, so an uncrowded robot drives exactly as
-without avoidance. ORCA runs at the control rate, only while some robot is crowded.
+without avoidance. ORCA runs every ``period`` s (0.1 s, a whole number of control updates;
+IR-SIM's step) and only while some robot is crowded; the commands it set are held between
+its updates.
 
 A target occupied by another robot's body (one standing, dwelling or dead within two agent
 radii of it) cannot be reached within the arrival tolerance while ORCA keeps the robots
@@ -37,13 +39,18 @@ class Yielding:
 
     def __init__(self, cid: int, bodies: Sequence[int], com_offset: tuple[float, float],
                  gains: ControllerGains, geom: DriveGeometry, control_dt: float,
-                 radius: float, obstacles: Sequence[Obstacle] = (), margin: float = 0.05) -> None:
+                 radius: float, obstacles: Sequence[Obstacle] = (), margin: float = 0.05,
+                 period: float = 0.1) -> None:
         self.cid = cid
         self.bodies = list(bodies)
         self.ox, self.oy = com_offset
         self.gains, self.geom = gains, geom
         params = OrcaParams(radius=radius + margin)
-        self.orca = OrcaAvoidance(len(self.bodies), gains.speed, control_dt, obstacles, params)
+        self.every = max(1, round(period / control_dt))  # control updates per ORCA update
+        self._tick = self.every - 1  # the first update runs ORCA
+        self._held: dict[int, Command] = {}  # ORCA's commands, held between its updates
+        self.orca = OrcaAvoidance(len(self.bodies), gains.speed, control_dt * self.every,
+                                  obstacles, params)
         self.params = params
         self.engaged = [False] * len(self.bodies)  # per robot: ORCA drove it last update
         self.xy: list[tuple[float, float]] = []  # positions at the last update, m
@@ -58,6 +65,16 @@ class Yielding:
         Returns the (possibly replaced) commands and the robots that just left ORCA (their
         caller may re-plan from where ORCA put them).
         """
+        self._tick += 1
+        if self._tick < self.every:  # between ORCA updates: hold its commands
+            if not self._held:
+                return commands, []
+            out = dict(commands)
+            for i, cmd in self._held.items():
+                if i in out:
+                    out[i] = cmd
+            return out, []
+        self._tick = 0
         cid, get_pose, get_vel = self.cid, p.getBasePositionAndOrientation, p.getBaseVelocity
         poses: list[tuple[float, float, float]] = []
         for body in self.bodies:
@@ -72,6 +89,7 @@ class Yielding:
         crowded = self.orca.crowded(xy, active)
         left_orca = [i for i, was in enumerate(self.engaged) if was and not crowded[i]]
         self.engaged = crowded
+        self._held = {}
         if not any(crowded):
             return commands, left_orca
         g = self.gains
@@ -99,6 +117,7 @@ class Yielding:
                                 self.params.guarantee_time, self.params.min_speed)
             out[i] = unicycle_to_wheels(min(v, g.speed / f), w, self.geom,
                                         self.geom.max_wheel_speed / f)
+            self._held[i] = out[i]
         return out, left_orca
 
     def occupied(self, robot: int, tx: float, ty: float, dist: float, tol: float) -> bool:
