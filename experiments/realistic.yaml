@@ -1,19 +1,29 @@
-# The realistic experiment (issue 9): 6 robots whose poor performers are physically degraded
-# (payload, weak motor, wrong wheel radius, low traction, draining battery; profiles drawn per
-# cell, see README "Physical robot profiles"), 2/3/4 degraded robots, the four strategies, on
-# PyBullet. Every robot's true factor is its calibrated ratio (`mrta calibrate`); mu is unused.
-# Run it with `mrta validate-physics experiments/realistic.yaml`: the Fig. 5 strategies plus
-# policy_learner started from theta learned on the kinematic model (calibrated scalars).
+# The realistic experiment (issue 9), sized for a shared 2-core machine (12 tasks per robot,
+# 480 learning auctions, 10 runs): 6 robots in a 50 m arena with generated obstacles
+# (5 % of the area), robot-robot collisions on with ORCA avoidance; the poor performers are
+# physically degraded (payload, weak motor, wrong wheel radius, low traction, draining
+# battery; profiles drawn per cell, see README "Physical robot profiles"), 2/3/4 degraded
+# robots, the four strategies, on PyBullet. Every robot's true factor is its calibrated ratio
+# (`mrta calibrate`, empty arena); mu is unused. `mrta validate-physics` runs the Fig. 5
+# strategies plus policy_learner started from theta learned on the kinematic model
+# (calibrated scalars, same obstacles and planner).
 name: realistic
 seed: 0
 backend: physics
+arena:
+  obstacles:
+    density: 0.05
+physics:
+  robot_collisions: true
+  avoidance: orca
 tasks:
-  per_robot: 20
+  per_robot: 12
 learning:
-  learning_auctions: 1000
+  learning_auctions: 480
 profiles:
   mode: physical
   draw: [payload, weak_motor, wheel_radius, low_traction, battery]
+  calibration: {legs: 24, bins: 3}   # ~500 s of driving, about one episode (battery)
 experiment:
   mus: [1.0]
   n_poor: [2, 3, 4]

@@ -6,12 +6,13 @@ name: realistic_empty
 seed: 0
 backend: physics
 tasks:
-  per_robot: 20
+  per_robot: 12
 learning:
   learning_auctions: 0
 profiles:
   mode: physical
   draw: [payload, weak_motor, wheel_radius, low_traction, battery]
+  calibration: {legs: 24, bins: 3}   # ~500 s of driving, about one episode (battery)
 experiment:
   mus: [1.0]
   n_poor: [2, 3, 4]

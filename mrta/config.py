@@ -230,10 +230,10 @@ class RobotProfile:
 class ProfileRanges:
     """Uniform ranges [lo, hi] a drawn profile's ``value`` comes from."""
 
-    payload: list[float] = _f([2.5, 4.0], lo=0.0, lo_open=True, doc="kg on the chassis")
-    weak_motor: list[float] = _f([0.05, 0.08], lo=0.0, lo_open=True, doc="wheel torque limit, N m")
+    payload: list[float] = _f([5.0, 7.0], lo=0.0, lo_open=True, doc="kg on the chassis")
+    weak_motor: list[float] = _f([0.035, 0.05], lo=0.0, lo_open=True, doc="wheel torque limit, N m")
     wheel_radius: list[float] = _f([0.032, 0.04], lo=0.0, lo_open=True, doc="true wheel radius, m")
-    low_traction: list[float] = _f([0.09, 0.13], lo=0.0, lo_open=True, doc="tyre friction coefficient")
+    low_traction: list[float] = _f([0.09, 0.12], lo=0.0, lo_open=True, doc="tyre friction coefficient")
     battery: list[float] = _f([300.0, 800.0], lo=0.0, lo_open=True, doc="battery capacity, A s")
 
 

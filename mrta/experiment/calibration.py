@@ -87,7 +87,10 @@ def drive_legs(cfg: Config, profiles: Sequence[RobotProfile | None]) -> list[lis
     from mrta.motion import make_backend
 
     n, dwell = len(profiles), cfg.tasks.dwell
-    pcfg = replace(cfg, **{"physics.robot_collisions": False, "arena.walls": False})
+    # the body alone: an empty arena (the WorldSpec below has no obstacles), no robot
+    # collisions, no avoidance
+    pcfg = replace(cfg, **{"physics.robot_collisions": False, "physics.avoidance": "none",
+                           "arena.walls": False})
     motion = MotionParams(cfg.robot.speed, cfg.robot.turn_rate, cfg.robot.count_rotation)
     targets = [leg_targets(cfg, i) for i in range(n)]
     legs_n = cfg.profiles.calibration.legs
