@@ -75,9 +75,12 @@ class KinematicBackend:
     """Analytic unicycle model behind the :class:`~mrta.motion.base.MotionBackend` protocol."""
 
     name = "kinematic"
+    #: keep the motion keyframes of every episode for :meth:`motion_trace` (recordings)
+    trace_motion = False
 
     def __init__(self) -> None:
         self.time = 0.0
+        self._trace: list[list[tuple[float, float, float, float]]] | None = None
         self._robots: list[_Robot] = []
         self._world: WorldSpec | None = None
         self._faults: list = []
@@ -90,6 +93,16 @@ class KinematicBackend:
         self._robots = [_Robot(float(p[0]), float(p[1]), float(p[2])) for p in world.initial_poses]
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self._schedules = {s.robot: s for s in world.schedules}
+        self._trace = ([[(0.0, r.x, r.y, r.yaw)] for r in self._robots] if self.trace_motion
+                       else None)
+
+    def motion_trace(self) -> list[np.ndarray] | None:
+        """Per robot, keyframes (k, 4) as (t s, x m, y m, yaw rad) of the episode so far,
+        between which the motion is linear (turn, drive, dwell); yaw steps are shortest
+        turns. None unless :attr:`trace_motion` was set before :meth:`reset`."""
+        if self._trace is None:
+            return None
+        return [np.array(k, dtype=np.float64).reshape(-1, 4) for k in self._trace]
 
     def close(self) -> None:
         self._robots = []
@@ -116,7 +129,15 @@ class KinematicBackend:
         if self._world.world is not None:
             path = self._world.world.path(r.x, r.y, task.x, task.y)
             if len(path) > 1:
-                r.leg = self._path_leg(r, task, path, f, t0)
+                leg = self._path_leg(r, task, path, f, t0)
+                r.leg = leg
+                if self._trace is not None:
+                    tm, pts, hd = leg.times, leg.points, leg.headings
+                    keys = self._trace[robot]
+                    for k in range(len(pts) - 1):
+                        keys += [(tm[2 * k], *pts[k], hd[k]), (tm[2 * k + 1], *pts[k], hd[k + 1]),
+                                 (tm[2 * k + 2], *pts[k + 1], hd[k + 1])]
+                    keys.append((leg.t_end, *pts[-1], hd[-1]))
                 return
         dx, dy = task.x - r.x, task.y - r.y
         dist = math.hypot(dx, dy)
@@ -129,6 +150,9 @@ class KinematicBackend:
         t2 = t1 + f * dist / m.speed
         t3 = t2 + f * task.dwell
         r.leg = _Leg(t0, t1, t2, t3, r.x, r.y, r.yaw, bearing, f)
+        if self._trace is not None:
+            self._trace[robot] += [(t0, r.x, r.y, r.yaw), (t1, r.x, r.y, bearing),
+                                   (t2, task.x, task.y, bearing), (t3, task.x, task.y, bearing)]
 
     def _path_leg(self, r: _Robot, task: Task, path: tuple[tuple[float, float], ...], f: float,
                   t0: float) -> _PathLeg:
@@ -187,6 +211,9 @@ class KinematicBackend:
         r = self._robots[robot]
         x, y, yaw = self._pose(r, self.time)
         r.x, r.y, r.yaw = x, y, yaw
+        if self._trace is not None:  # the leg under way ends here
+            keys = [k for k in self._trace[robot] if k[0] < self.time]
+            self._trace[robot] = [*keys, (self.time, x, y, yaw)]
         lost = tuple(task.task_id for task in r.queue)
         r.queue.clear()
         r.leg = None
