@@ -15,6 +15,6 @@ profiles:
   calibration: {legs: 24, bins: 3}   # ~500 s of driving, about one episode (battery)
 experiment:
   mus: [1.0]
-  n_poor: [2, 3, 4]
+  n_poor: [3]
   strategies: [naive]
-  runs: 10
+  runs: 4

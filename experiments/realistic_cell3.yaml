@@ -1,0 +1,34 @@
+# experiments/realistic.yaml restricted to its cell with 3 degraded robots: the part of the
+# realistic experiment that fits in ~30 min on the shared 2-core machine. Same seed, team,
+# calibration, worlds and learning phase as that cell of realistic.yaml (a subset of it).
+# The realistic experiment (issue 9), sized for a shared 2-core machine (12 tasks per robot,
+# 480 learning auctions, 10 runs): 6 robots in a 50 m arena with generated obstacles
+# (5 % of the area), robot-robot collisions on with ORCA avoidance; the poor performers are
+# physically degraded (payload, weak motor, wrong wheel radius, low traction, draining
+# battery; profiles drawn per cell, see README "Physical robot profiles"), 2/3/4 degraded
+# robots, the four strategies, on PyBullet. Every robot's true factor is its calibrated ratio
+# (`mrta calibrate`, empty arena); mu is unused. `mrta validate-physics` runs the Fig. 5
+# strategies plus policy_learner started from theta learned on the kinematic model
+# (calibrated scalars, same obstacles and planner).
+name: realistic_cell3
+seed: 0
+backend: physics
+arena:
+  obstacles:
+    density: 0.05
+physics:
+  robot_collisions: true
+  avoidance: orca
+tasks:
+  per_robot: 12
+learning:
+  learning_auctions: 480
+profiles:
+  mode: physical
+  draw: [payload, weak_motor, wheel_radius, low_traction, battery]
+  calibration: {legs: 24, bins: 3}   # ~500 s of driving, about one episode (battery)
+experiment:
+  mus: [1.0]
+  n_poor: [3]
+  strategies: [no_cooperation, naive, policy_learner, known_state]
+  runs: 10
