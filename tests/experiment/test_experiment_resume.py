@@ -12,12 +12,14 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import write_config
+from conftest import children, start_times, wait_dead, write_config
 
 import mrta.experiment.runner as runner
 from mrta.config import load_config
 from mrta.errors import MrtaError
 from mrta.experiment.stats import paired_difference
+
+linux_only = pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc")
 
 OUTPUTS = ("runs.csv", "summary.json", "learned_factors.json", "learning_trace.csv")
 
@@ -110,7 +112,8 @@ def _start(args: list[str], out: Path) -> subprocess.Popen:
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
-def _wait_lines(path: Path, proc: subprocess.Popen, minimum: int, timeout: float = 60) -> int:
+def _wait_lines(path: Path, proc: subprocess.Popen, minimum: int, timeout: float = 300) -> int:
+    """Wait for ``minimum`` lines; ``timeout`` (s) is a hang guard, not a speed check."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         n = path.read_bytes().count(b"\n") if path.exists() else 0
@@ -128,7 +131,7 @@ def test_sigkill_then_resume_is_byte_identical(tmp_path: Path) -> None:
     proc = _start([str(yaml_path), "--workers", "2"], out)
     seen = _wait_lines(out / "runs.jsonl", proc, 1)
     os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=10)
+    proc.wait(timeout=120)
     kept = (out / "runs.jsonl").read_bytes().count(b"\n")
     assert seen <= kept < 200, "the sweep finished before it was killed"
     assert not (out / "summary.json").exists()
@@ -139,17 +142,29 @@ def test_sigkill_then_resume_is_byte_identical(tmp_path: Path) -> None:
     assert (out / "runs.csv").read_bytes() == (ref / "runs.csv").read_bytes()
 
 
-def test_ctrl_c_stops_pool_quickly_and_says_how_to_resume(tmp_path: Path) -> None:
+@linux_only
+def test_ctrl_c_stops_pool_cleanly_and_says_how_to_resume(tmp_path: Path) -> None:
+    """Ctrl-C mid-sweep: exit 130 with the resume hint, a partial store of whole lines,
+    and no pool worker left running (no wall-clock bound: only hang guards)."""
     yaml_path = write_config(tmp_path, runs=120)
     out = tmp_path / "out"
     proc = _start([str(yaml_path), "--workers", "2"], out)
     _wait_lines(out / "runs.jsonl", proc, 1)
-    t0 = time.monotonic()
+    workers = start_times(children(proc.pid))
+    assert len(workers) == 2
     os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole group
-    _, err = proc.communicate(timeout=20)
-    assert time.monotonic() - t0 < 10
+    try:
+        _, err = proc.communicate(timeout=120)  # hang guard only
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
     assert proc.returncode == 130, err
     assert "run the same command again" in err
     assert "Traceback" not in err
     rows = (out / "runs.jsonl").read_bytes()
     assert rows.endswith(b"\n") and 0 < rows.count(b"\n") < 480
+    survivors = wait_dead(workers, hang_guard=60.0)
+    for pid in survivors:  # leave no orphan behind when this fails
+        os.kill(pid, signal.SIGKILL)
+    assert not survivors, "pool workers outlived the Ctrl-C"

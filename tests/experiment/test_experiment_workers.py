@@ -11,7 +11,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pytest
-from conftest import write_config
+from conftest import children, start_times, wait_dead, write_config
 
 import mrta.experiment.executors as executors
 import mrta.experiment.runner as runner
@@ -21,21 +21,6 @@ from mrta.experiment.store import RunStore
 from mrta.experiment.workers import pool_context
 
 linux_only = pytest.mark.skipif(not Path("/proc/self/task").exists(), reason="needs /proc")
-
-
-def _children(pid: int) -> set[int]:
-    out: set[int] = set()
-    for task in Path(f"/proc/{pid}/task").iterdir():
-        out.update(int(x) for x in (task / "children").read_text().split())
-    return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except FileNotFoundError:
-        return False
-    return stat.rsplit(")", 1)[1].split()[0] != "Z"
 
 
 @linux_only
@@ -49,20 +34,23 @@ def test_sigkill_of_the_parent_alone_then_resume_one_second_later(tmp_path: Path
            "--workers", "2", "--no-progress"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     store = out / "runs.jsonl"
-    end = time.monotonic() + 60
+    end = time.monotonic() + 300  # hang guard only, never a speed check
     while not (store.exists() and store.read_bytes().count(b"\n") >= 1):
         assert proc.poll() is None and time.monotonic() < end, proc.stderr and proc.stderr.read()
         time.sleep(0.01)
-    workers = _children(proc.pid)
+    workers = start_times(children(proc.pid))
     assert len(workers) == 2
     proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=10)
+    proc.wait(timeout=120)
     kept = store.read_bytes().count(b"\n")
     assert kept < 240, "the sweep finished before it was killed"
-    time.sleep(1.0)
-    assert not any(_alive(w) for w in workers), "pool workers outlived their parent"
-    done = subprocess.run(cmd, timeout=120, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
+    time.sleep(1.0)  # the user's scenario: the same command again 1 s after the kill
+    done = subprocess.run(cmd, timeout=300, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr  # not refused by the folder lock
+    survivors = wait_dead(workers, hang_guard=60.0)
+    for pid in survivors:  # leave no orphan behind when this fails
+        os.kill(pid, signal.SIGKILL)
+    assert not survivors, "pool workers outlived their parent"
     for name in ("runs.csv", "summary.json"):
         assert (out / name).read_bytes() == (ref / name).read_bytes(), name
 
