@@ -59,6 +59,7 @@ def _watch_parent(parent: int) -> None:
 def init_worker(parent: int) -> None:
     """Pool initializer; ``parent`` is the pid of the process that owns the pool."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's SIGTERM-as-Ctrl-C
     _set_parent_death_signal()
     if os.getppid() != parent:  # the parent died before the line above took effect
         os._exit(1)
