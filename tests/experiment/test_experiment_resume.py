@@ -155,16 +155,15 @@ def test_ctrl_c_stops_pool_cleanly_and_says_how_to_resume(tmp_path: Path) -> Non
     os.killpg(proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C does: the whole group
     try:
         _, err = proc.communicate(timeout=120)  # hang guard only
-    finally:
+        assert proc.returncode == 130, err
+        assert "run the same command again" in err
+        assert "Traceback" not in err
+        rows = (out / "runs.jsonl").read_bytes()
+        assert rows.endswith(b"\n") and 0 < rows.count(b"\n") < 480
+        assert not wait_dead(workers, hang_guard=60.0), "pool workers outlived the Ctrl-C"
+    finally:  # leave no process behind when this fails
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert proc.returncode == 130, err
-    assert "run the same command again" in err
-    assert "Traceback" not in err
-    rows = (out / "runs.jsonl").read_bytes()
-    assert rows.endswith(b"\n") and 0 < rows.count(b"\n") < 480
-    survivors = wait_dead(workers, hang_guard=60.0)
-    for pid in survivors:  # leave no orphan behind when this fails
-        os.kill(pid, signal.SIGKILL)
-    assert not survivors, "pool workers outlived the Ctrl-C"
+        for pid in wait_dead(workers, hang_guard=0.0):
+            os.kill(pid, signal.SIGKILL)

@@ -44,13 +44,15 @@ def test_sigkill_of_the_parent_alone_then_resume_one_second_later(tmp_path: Path
     proc.wait(timeout=120)
     kept = store.read_bytes().count(b"\n")
     assert kept < 240, "the sweep finished before it was killed"
-    time.sleep(1.0)  # the user's scenario: the same command again 1 s after the kill
-    done = subprocess.run(cmd, timeout=300, capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr  # not refused by the folder lock
-    survivors = wait_dead(workers, hang_guard=60.0)
-    for pid in survivors:  # leave no orphan behind when this fails
-        os.kill(pid, signal.SIGKILL)
-    assert not survivors, "pool workers outlived their parent"
+    try:
+        time.sleep(1.0)  # the user's scenario: the same command again 1 s after the kill
+        done = subprocess.run(cmd, timeout=300, capture_output=True, text=True)
+        assert done.returncode == 0, done.stderr  # not refused by the folder lock
+        survivors = wait_dead(workers, hang_guard=60.0)
+        assert not survivors, "pool workers outlived their parent"
+    finally:  # leave no orphan behind when this fails
+        for pid in wait_dead(workers, hang_guard=0.0):
+            os.kill(pid, signal.SIGKILL)
     for name in ("runs.csv", "summary.json"):
         assert (out / name).read_bytes() == (ref / name).read_bytes(), name
 

@@ -8,7 +8,6 @@ import os
 import signal
 import socket
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -31,16 +30,20 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def wait_listening(port: int, proc: subprocess.Popen, timeout: float = 30.0) -> None:
+HANG_GUARD = 120.0  # s: only ends a hung wait; never a speed check (CI is a loaded 2-core box)
+
+
+def wait_listening(port: int, proc: subprocess.Popen, timeout: float = HANG_GUARD) -> None:
+    """Fail (not skip) if the receiver dies or does not listen: the rerun CLI is a declared
+    dependency (``rerun_cli`` skips only when it is absent)."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        if proc.poll() is not None:
-            pytest.skip(f"rerun receiver exited with {proc.returncode}")
+        assert proc.poll() is None, f"rerun receiver exited with {proc.returncode}"
         with socket.socket() as s:
             if s.connect_ex(("127.0.0.1", port)) == 0:
                 return
         time.sleep(0.2)
-    pytest.skip("rerun receiver did not listen in time")
+    raise AssertionError(f"rerun receiver did not listen on {port} within {timeout} s")
 
 
 def stop(proc: subprocess.Popen) -> None:
@@ -48,13 +51,13 @@ def stop(proc: subprocess.Popen) -> None:
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
         try:
-            proc.wait(timeout=20)
+            proc.wait(timeout=HANG_GUARD)
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
 
 
-def wait_for_data(path: Path, entity: str, timeout: float = 20.0) -> dict:
+def wait_for_data(path: Path, entity: str, timeout: float = HANG_GUARD) -> dict:
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
@@ -80,7 +83,7 @@ def test_connect_streams_to_a_running_receiver(tmp_path, capsys):
     cfg_path = tmp_path / "c.yaml"
     cfg_path.write_text(SMALL, encoding="utf-8")
     port, saved = free_port(), tmp_path / "received.rrd"
-    proc = subprocess.Popen([sys.executable, "-m", "rerun", "--bind", "127.0.0.1", "--port",
+    proc = subprocess.Popen([rerun_cli(), "--bind", "127.0.0.1", "--port",
                              str(port), "--save", str(saved)], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
     try:
@@ -88,9 +91,9 @@ def test_connect_streams_to_a_running_receiver(tmp_path, capsys):
         assert main(["episode", str(cfg_path), "--mu", "2", "--poor", "1", "--strategy", "naive",
                      "--connect", f"127.0.0.1:{port}", "--record", str(tmp_path / "f.rrd")]) == 0
         doc = json.loads(capsys.readouterr().out)
-        data = wait_for_data(saved, L.EPISODE)
     finally:
-        stop(proc)
+        stop(proc)  # the receiver finishes its .rrd on Ctrl-C: read it once, whole
+    data = read_rrd(saved)
     assert data["/__properties"]["static_columns"]["RecordingInfo:name"][0] == \
         ["naive mu=2 poor=1 run 0 kinematic"]
     assert f"score {doc['score']:.5f}" in data[L.EPISODE]["static_columns"]["TextDocument:text"][0][0]
@@ -122,7 +125,7 @@ def test_spawn_starts_a_viewer_and_streams(tmp_path, monkeypatch, capsys):
             pid = int(pidfile.read_text().strip())
             try:
                 os.kill(pid, signal.SIGINT)
-                for _ in range(100):
+                for _ in range(int(HANG_GUARD / 0.1)):
                     os.kill(pid, 0)
                     time.sleep(0.1)
             except ProcessLookupError:
