@@ -12,7 +12,8 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import children, start_times, wait_dead, write_config
+from conftest import write_config
+from process_helpers import children, start_times, wait_dead
 
 import mrta.experiment.runner as runner
 from mrta.config import load_config

@@ -11,7 +11,8 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import pytest
-from conftest import children, start_times, wait_dead, write_config
+from conftest import write_config
+from process_helpers import children, start_times, wait_dead
 
 import mrta.experiment.executors as executors
 import mrta.experiment.runner as runner
