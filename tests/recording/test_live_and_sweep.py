@@ -125,9 +125,10 @@ def test_spawn_starts_a_viewer_and_streams(tmp_path, monkeypatch, capsys):
             pid = int(pidfile.read_text().strip())
             try:
                 os.kill(pid, signal.SIGINT)
-                for _ in range(int(HANG_GUARD / 0.1)):
+                for _ in range(20):  # clean-up only: a viewer still there after 2 s is killed
                     os.kill(pid, 0)
                     time.sleep(0.1)
+                os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
     assert data["/__properties"]["static_columns"]["RecordingInfo:name"][0] == \
