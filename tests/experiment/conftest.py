@@ -28,3 +28,4 @@ def write_config(folder: Path, name: str = "tiny.yaml", **experiment: object) ->
 @pytest.fixture
 def tiny_yaml(tmp_path: Path) -> Path:
     return write_config(tmp_path)
+
