@@ -49,7 +49,7 @@ def _load(backend: PhysicsBackend, world: WorldSpec, lists: list[list[Task]]) ->
             backend.assign(r, task, k)
 
 
-def _bare_steps_per_s(backend: PhysicsBackend, world: WorldSpec, steps: int) -> tuple[float, float]:
+def bare_steps_per_s(backend: PhysicsBackend, world: WorldSpec, steps: int) -> tuple[float, float]:
     """(CPU, wall) steps/s of a bare loop on the same world and settings: wheels commanded
     once, no controller, no bookkeeping."""
     backend.reset(world)
@@ -137,7 +137,7 @@ def bench_physics(cfg: PhysicsConfig | Config, n_robots: int = 6, seconds: float
             rtf_cpu.append(seconds / cpu)
             own.append(steps / cpu)
             own_w.append(steps / wall)
-            b_cpu, b_wall = _bare_steps_per_s(backend, world, steps)
+            b_cpu, b_wall = bare_steps_per_s(backend, world, steps)
             bare.append(b_cpu)
             bare_w.append(b_wall)
     finally:

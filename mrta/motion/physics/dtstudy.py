@@ -18,18 +18,16 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pybullet as p
 
 from mrta.config import PROFILE_KINDS, Config, PhysicsConfig, RobotProfile
 from mrta.motion.base import Completion
 from mrta.motion.physics.backend import PhysicsBackend
-from mrta.motion.physics.bench import FINE_DT, random_world
+from mrta.motion.physics.bench import FINE_DT, bare_steps_per_s, random_world
 
 log = logging.getLogger(__name__)
 
@@ -78,19 +76,9 @@ def stepping_cost(cfg: PhysicsConfig, root: Path | None = None) -> float:
     world, _ = random_world(COST_ROBOTS, 1, ARENA, seed=SEED)
     backend = PhysicsBackend(cfg, root=root)
     try:
-        backend.reset(world)
-        cid = backend._cid  # noqa: SLF001 - same client, same settings
-        assert backend.model is not None
-        joints, forces = list(backend.model.wheel_joints), [backend.model.max_torque] * 2
-        for k, bot in enumerate(backend._bots):  # noqa: SLF001
-            p.setJointMotorControlArray(bot.body, joints, p.VELOCITY_CONTROL,
-                                        targetVelocities=[12.0 + k % 3, 14.0], forces=forces,
-                                        physicsClientId=cid)
         steps = max(1, round(COST_SECONDS / cfg.dt))
-        c0 = time.process_time()
-        for _ in range(steps):
-            p.stepSimulation(physicsClientId=cid)
-        return (time.process_time() - c0) / COST_SECONDS
+        cpu_steps_per_s, _ = bare_steps_per_s(backend, world, steps)
+        return steps / cpu_steps_per_s / COST_SECONDS
     finally:
         backend.close()
 
