@@ -25,6 +25,11 @@ by robot, the winner (None: nobody alive in range) and the poses the bids used (
 by robot id: at least every bidder's)."""
 
 
+
+RANGE_INDEX_MIN_ROBOTS = 32
+"""Teams smaller than this scan every pose per auction (measured: the KD-tree made the
+default 6-robot kinematic episode ~35 % slower, 11.3 -> 15.4 ms)."""
+
 class Allocation:
     """Auctions of an ``n_robots`` team for one strategy on one backend.
 
@@ -48,10 +53,11 @@ class Allocation:
         self.failed_auctioneer = failed_auctioneer
         self.auctions = 0
         # a backend that bounds its robots' speed and gives single poses gets a range index
+        # once the team is large enough for the KD-tree to beat a scan of every pose
         bound = getattr(backend, "speed_bound", lambda: None)()
         self.index = (RangeIndex(comm_range, bound) if comm_range is not None
                       and bound is not None and hasattr(backend, "pose")
-                      and strategy.cooperative else None)
+                      and strategy.cooperative and n_robots >= RANGE_INDEX_MIN_ROBOTS else None)
 
     def auctioneer(self, origin: int, poses: list[tuple[float, float, float]]) -> int | None:
         """Who auctions a task of ``origin``'s stream: the originator while it is alive;
