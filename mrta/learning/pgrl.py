@@ -169,7 +169,9 @@ class CostFactorLearner:
             return False
         pgrl = self._pgrl
         self.evaluations += 1
-        if self.score_all:
+        if self.score_all and not pgrl._rewards:
+            updated = self._score_all(ratio)
+        elif self.score_all:
             updated = False
             for prop in pgrl._proposals[len(pgrl._rewards):]:
                 updated = pgrl.report(self.reward(ratio / prop[0]))
@@ -179,6 +181,35 @@ class CostFactorLearner:
         if updated:
             self.theta = pgrl.theta[0]
         return updated
+
+    def _score_all(self, ratio: float) -> bool:
+        """One whole iteration on one observation, without drawing a shuffled block: every
+        proposal gets the same observation, so the order of the block cannot matter and the
+        averages are those :meth:`PGRL.report` would form (k equal rewards summed, / k).
+        Falls back to the general path if a reward is not finite."""
+        pgrl = self._pgrl
+        th, e = pgrl.theta[0], pgrl.epsilons[0]
+        props = (pgrl._clip(th - e), th, pgrl._clip(th + e))
+        rewards = [self.reward(ratio / x) for x in props]
+        if not all(math.isfinite(r) for r in rewards):
+            updated = False
+            for prop in pgrl._proposals:
+                updated = pgrl.report(self.reward(ratio / prop[0]))
+            return updated
+        k = pgrl.evaluations // 3
+        avg = []
+        for r in rewards:
+            total = 0.0
+            for _ in range(k):
+                total += r
+            avg.append(total / k)
+        step = pgrl_adjustment([avg[2]], [avg[1]], [avg[0]], pgrl.epsilons, pgrl.eta)
+        pgrl.theta = [pgrl._clip(th + step[0])]
+        pgrl.iterations += 1
+        new = pgrl.theta[0]
+        pgrl._signs = [[-1.0], [0.0], [1.0]]
+        pgrl._proposals = [[pgrl._clip(new - e)], [new], [pgrl._clip(new + e)]]
+        return True
 
     def restart(self, theta: float, evidence: float = 0.0) -> None:
         """Jump to ``theta`` (a detected change): pending rewards are dropped and a new
