@@ -200,7 +200,7 @@ class PhysicsConfig:
 
     dt: float = _f(1.0 / 40.0, lo=0.0, lo_open=True, hi=0.1,
                    doc="physics time step, s (factor robots; see mrta bench --dt-study)")
-    profile_dt: float = _f(1.0 / 120.0, lo=0.0, lo_open=True, hi=0.1,
+    profile_dt: float = _f(1.0 / 60.0, lo=0.0, lo_open=True, hi=0.1,
                            doc="physics time step for teams with physical profiles, s")
     control_every: int = _f(2, lo=1, doc="physics steps per controller update (20 Hz at dt 1/40)")
     solver_iterations: int = _f(10, lo=1)

@@ -78,6 +78,21 @@ def test_hysteresis_between_turning_and_driving() -> None:
     assert control(0, 0, 1.0, 10, 0, False, 1.0, GAINS, GEOM)[2]
 
 
+def test_turning_in_place_waits_for_the_turn_to_settle() -> None:
+    # heading within turn_exit, but the body still rotates faster than turn_settle (a robot
+    # that cannot brake its turn): keep turning (and so braking), drive off once it settles
+    err = 0.5 * GAINS.turn_exit
+    fast = GAINS.turn_settle * 2.0
+    left, right, turning, _, _ = control(0, 0, -err, 5, 0, True, 1.0, GAINS, GEOM, fast)
+    assert turning and _body(left, right)[0] == pytest.approx(0.0)
+    for rate in (GAINS.turn_settle * 0.5, -GAINS.turn_settle * 0.5):
+        _, _, turning, _, _ = control(0, 0, -err, 5, 0, True, 1.0, GAINS, GEOM, rate)
+        assert not turning
+    # a driving robot never reads the yaw rate (mode switches only on turn_enter)
+    _, _, turning, _, _ = control(0, 0, -err, 5, 0, False, 1.0, GAINS, GEOM, fast)
+    assert not turning
+
+
 def test_nominal_progress_matches_estimator_terms() -> None:
     assert nominal_progress(3.0, -0.5, ControllerGains(speed=2.0, turn_rate=0.5)) == 2.5
 

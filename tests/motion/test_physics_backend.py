@@ -198,9 +198,9 @@ def test_robot_collisions_off_and_on() -> None:
     free = swap(False)
     assert sorted(completions(free)) == [0, 1]
     assert all(t < 11.0 for t in completions(free).values())  # passed through each other
-    blocked = swap(True)  # no avoidance: they push head-on, the one pushed back stalls
-    assert completions(blocked) == {}
-    assert [(type(e), e.reason) for e in blocked] == [(Failure, "stall")]
+    blocked = swap(True)  # no avoidance: they push head-on and stall (two equal robots:
+    assert completions(blocked) == {}  # neither wins, both fail)
+    assert blocked and all((type(e), e.reason) == (Failure, "stall") for e in blocked)
 
 
 def test_bench_physics_compares_the_configured_dt_with_the_fine_one() -> None:

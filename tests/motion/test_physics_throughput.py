@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -95,3 +96,37 @@ def test_dt_study_flags_a_coarse_step_and_recommends_a_fine_one() -> None:
     assert doc["recommended_profile_dt"] is None  # no profile types studied
     assert (40, 2) in worst  # the configured dt and controller rate are always studied
     assert "| 1/8 | 10 | 1 |" in dt_table(doc)
+
+
+def test_dt_study_obstacle_world_keeps_poses_and_targets_clear() -> None:
+    from mrta.config import Config
+    from mrta.motion.physics.dtstudy import _scenario
+
+    empty, empty_lists = _scenario("empty", None)
+    spec, lists = _scenario("obstacles", Config())
+    assert spec.world is not None and empty.world is None
+    points = [(float(x), float(y)) for x, y, _ in spec.initial_poses]
+    points += [(t.x, t.y) for tasks in lists for t in tasks]
+    assert all(spec.world.allowed(x, y) for x, y in points)
+    before = [(float(x), float(y)) for x, y, _ in empty.initial_poses]
+    before += [(t.x, t.y) for tasks in empty_lists for t in tasks]
+    moved = sum(a != b for a, b in zip(points, before))
+    assert 0 < moved < len(points)  # only the points too close to an obstacle were re-drawn
+
+
+@pytest.mark.parametrize("kind", ["weak_motor", "payload"])
+def test_torque_limited_profiles_converge_at_profile_dt(kind: str) -> None:
+    """The configured profile step (with its controller rate) gives the completion times of
+    dt 1/240 s within 1 % for the torque-limited profiles (they stuck in turns for seconds,
+    depending on the step, before the robot model was fixed)."""
+    from mrta.config import Config
+    from mrta.motion.physics.bench import FINE_DT
+    from mrta.motion.physics.dtstudy import completion_times, robot_types
+
+    cfg = Config()
+    robot = next(t for t in robot_types(cfg) if t[0] == kind)
+    fine = dataclasses.replace(cfg.physics, dt=FINE_DT, profile_dt=FINE_DT, control_every=1)
+    ref = completion_times(fine, robot)
+    got = completion_times(cfg.physics, robot)
+    assert set(got) == set(ref) and len(ref) == 12
+    assert max(abs(got[k] - ref[k]) / ref[k] for k in ref) < 0.01

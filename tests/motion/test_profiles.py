@@ -17,13 +17,14 @@ CFG = config_from_dict({"arena": {"size": 30.0}, "profiles": {
     "mode": "physical", "calibration": {"legs": 6, "leg_min": 2.0, "leg_max": 12.0}}})
 PROFILES = {
     "nominal": None,
-    "payload": RobotProfile(1, "payload", 3.5),
-    "weak_motor": RobotProfile(2, "weak_motor", 0.06),
+    "payload": RobotProfile(1, "payload", 6.0),
+    "weak_motor": RobotProfile(2, "weak_motor", 0.035),
     "wheel_small": RobotProfile(3, "wheel_radius", 0.035),
     "wheel_large": RobotProfile(4, "wheel_radius", 0.06),
     "low_traction": RobotProfile(5, "low_traction", 0.1),
     "battery": RobotProfile(6, "battery", 60.0),
     "battery_big": RobotProfile(7, "battery", 1e6),
+    "weak_motor_mild": RobotProfile(8, "weak_motor", 0.06),
 }
 
 
@@ -44,11 +45,13 @@ def test_nominal_robot_takes_about_its_estimate(legs: dict[str, list[Leg]]) -> N
 
 
 def test_payload_is_slower_under_the_torque_limit(legs: dict[str, list[Leg]]) -> None:
-    assert mean_ratio(legs["payload"]) > mean_ratio(legs["nominal"]) + 0.01
+    assert mean_ratio(legs["payload"]) > mean_ratio(legs["nominal"]) + 0.01  # 1.039 vs 1.022
 
 
 def test_weak_motor_is_slower(legs: dict[str, list[Leg]]) -> None:
-    assert mean_ratio(legs["weak_motor"]) > mean_ratio(legs["nominal"]) + 0.05
+    weak, mild, nominal = (mean_ratio(legs[k]) for k in ("weak_motor", "weak_motor_mild", "nominal"))
+    assert weak > mild + 0.02 and mild > nominal + 0.02  # measured 1.107, 1.054, 1.022
+    assert weak > nominal + 0.05
 
 
 def test_true_wheel_radius_scales_the_motion(legs: dict[str, list[Leg]]) -> None:

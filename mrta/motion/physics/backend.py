@@ -318,6 +318,7 @@ class PhysicsBackend:
         tol, cos_tip, stall = self.cfg.arrival_tolerance, self._cos_tip, self.cfg.stall_time
         inv_speed, inv_turn = 1.0 / gains.speed, 1.0 / gains.turn_rate
         get_pose, atan2, cos, sin = p.getBasePositionAndOrientation, math.atan2, math.cos, math.sin
+        get_vel = p.getBaseVelocity
         failed = False
         yielding = self._yielding
         cmds: dict[int, tuple[float, float]] = {}  # with avoidance: decided after the loop
@@ -350,14 +351,15 @@ class PhysicsBackend:
                 self._start_leg(i, bot, t)
             elif mode == IDLE:
                 continue
+            wz = get_vel(bot.body, physicsClientId=cid)[1][2] if bot.turning else 0.0
             left, right, bot.turning, dist, err = control(
-                x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
+                x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom, wz)
             if dist <= tol and bot.wp + 1 < len(bot.path):  # next waypoint
                 bot.wp += 1
                 bot.tx, bot.ty = bot.path[bot.wp]
                 bot.rest = path_remaining(bot.path, bot.wp, inv_speed)
                 left, right, bot.turning, dist, err = control(
-                    x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom)
+                    x, y, yaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom, wz)
             if dist <= tol or (yielding is not None and bot.wp + 1 == len(bot.path)
                                and yielding.occupied(i, bot.tx, bot.ty, dist, tol)):
                 bot.mode, bot.pending, bot.t_arrival = WAIT, True, t

@@ -32,6 +32,12 @@ class ControllerGains:
     speed: cruise speed, m/s; turn_rate: turn-in-place rate, rad/s (the nominal model).
     turn_exit / turn_enter: heading error (rad) below which turning in place ends, and
     above which a driving robot stops to turn again (hysteresis).
+    turn_settle: yaw rate (rad/s, the body's gyro) above which turning in place goes on
+    even inside ``turn_exit``: the turn must settle before the robot drives off. A robot
+    whose motors cannot brake its turn quickly (torque-limited, loaded, slipping) would
+    otherwise start driving while still rotating, and while both wheels are torque-
+    saturated accelerating forward nothing stops that rotation. A nominal robot tracks
+    ``k_turn * turn_exit`` = 0.24 rad/s there and waits about 0.06 s per leg for it.
     k_turn, k_heading: proportional gains (1/s) while turning / driving.
     slow_radius: distance (m) inside which speed falls linearly with distance, down to
     ``min_speed_fraction`` of the cruise speed.
@@ -40,6 +46,7 @@ class ControllerGains:
     speed: float = 1.0
     turn_rate: float = 1.0
     turn_exit: float = 0.03
+    turn_settle: float = 0.15
     turn_enter: float = 0.6
     k_turn: float = 8.0
     k_heading: float = 4.0
@@ -78,12 +85,14 @@ def control(
     factor: float,
     gains: ControllerGains,
     geom: DriveGeometry,
+    yaw_rate: float = 0.0,
 ) -> Command:
     """One control update from the measured pose (x, y, yaw) toward target (tx, ty).
 
     ``turning`` is the mode of the previous update (True at the start of a leg);
-    ``factor`` >= 1 divides the speed and wheel-speed limits. Arrival is decided by the
-    caller from the returned distance.
+    ``factor`` >= 1 divides the speed and wheel-speed limits; ``yaw_rate`` is the measured
+    yaw rate (rad/s; read only while turning). Arrival is decided by the caller from the
+    returned distance.
     """
     dx = tx - x
     dy = ty - y
@@ -93,7 +102,7 @@ def control(
     inv = 1.0 / factor
     w_max = gains.turn_rate * inv
     if turning:
-        turning = aerr > gains.turn_exit
+        turning = aerr > gains.turn_exit or abs(yaw_rate) > gains.turn_settle
     elif aerr > gains.turn_enter:
         turning = True
     if turning:

@@ -3,15 +3,19 @@
 For every robot type the physics offers (the paper's cost-factor robots: factor 1 = good,
 2 and 3 = the poor performers' means of Fig. 5; and every physical profile at the middle
 of its configured range), a fixed scenario (``N_ROBOTS`` robots, each driving ``N_TASKS``
-random waypoints with a dwell, all of that type) runs at every
+random waypoints with a dwell, all of that type) runs in each of ``WORLDS`` (the empty
+arena, and the same arena with ``OBSTACLES`` around which the legs are planned) at every
 (dt, solver iterations) of the grid; each run's completion times (s) are compared with the
 reference run at dt = 1/240 s and the configured solver iterations. Reported per
-configuration and type: the largest relative difference |t - t_ref| / t_ref over the tasks,
-and the bare stepping cost (CPU s per simulated s of ``COST_ROBOTS`` driving robots).
+configuration and type: the largest relative difference |t - t_ref| / t_ref over the tasks
+of both worlds (``max_rel_diff``; per world in ``max_rel_diff_by_world``), and the bare
+stepping cost (CPU s per simulated s of ``COST_ROBOTS`` driving robots).
 
 The recommended ``physics.dt`` is the largest dt within ``TOLERANCE`` for every factor
 robot at the configured solver iterations; ``recommended_profile_dt`` the same for the
-physical profiles (``physics.profile_dt``; None when no dt coarser than 1/240 s is).
+physical profiles (``physics.profile_dt``; None when no dt coarser than 1/240 s is). Both
+are read from rows with the controller at every step; the configured rows (``physics.dt``
+and ``physics.profile_dt`` with ``control_every``) are studied too.
 """
 
 from __future__ import annotations
@@ -25,9 +29,10 @@ from typing import Any
 import numpy as np
 
 from mrta.config import PROFILE_KINDS, Config, PhysicsConfig, RobotProfile
-from mrta.motion.base import Completion
+from mrta.motion.base import Completion, Task, WorldSpec
 from mrta.motion.physics.backend import PhysicsBackend
 from mrta.motion.physics.bench import FINE_DT, bare_steps_per_s, random_world
+from mrta.world import Obstacle, World
 
 log = logging.getLogger(__name__)
 
@@ -37,6 +42,10 @@ FACTORS = (1.0, 2.0, 3.0)  # factor robots: good, and the poor performers' means
 TOLERANCE = 0.01  # largest relative completion-time difference from dt = 1/240 s
 N_ROBOTS, N_TASKS, ARENA, DWELL, SEED = 3, 4, 16.0, 5.0, 3
 COST_ROBOTS, COST_SECONDS = 6, 10.0
+WORLDS = ("empty", "obstacles")
+#: The obstacle world: a wall-like box in the middle, a cylinder and a turned box (m, rad).
+OBSTACLES = (Obstacle("box", 8.0, 8.0, 4.0, 1.0), Obstacle("cylinder", 4.5, 11.0, 2.0, 2.0),
+             Obstacle("box", 11.5, 4.5, 1.0, 3.0, 0.5))
 
 
 #: A robot type: (name, cost factor, physical profile or None).
@@ -52,10 +61,43 @@ def robot_types(cfg: Config, factors: Sequence[float] = FACTORS) -> list[RobotTy
     return types
 
 
-def completion_times(cfg: PhysicsConfig, kind: RobotType, root: Path | None = None) -> dict[int, float]:
-    """Completion time (s) of every task of the study scenario, all robots of ``kind``."""
-    _, factor, profile = kind
+def obstacle_world(config: Config) -> World:
+    """The study's obstacle map, inflated and kept clear as ``config`` says."""
+    ob = config.arena.obstacles
+    return World(OBSTACLES, ARENA, config.robot.radius + ob.margin, ob.clearance)
+
+
+def _scenario(world_kind: str, config: Config | None) -> tuple[WorldSpec, list[list[Task]]]:
+    """The study scenario in the empty arena, or with the obstacle map: every start pose
+    and target that is too close to an obstacle re-drawn (seeded) until it is clear."""
     world, lists = random_world(N_ROBOTS, N_TASKS, ARENA, seed=SEED, dwell=DWELL)
+    if world_kind == "empty":
+        return world, lists
+    if world_kind != "obstacles":
+        raise ValueError(f"unknown study world {world_kind!r} (valid: {', '.join(WORLDS)})")
+    assert config is not None
+    geo = obstacle_world(config)
+    rng = np.random.default_rng((SEED, 1))
+
+    def clear(x: float, y: float, lo: float) -> tuple[float, float]:
+        while not geo.allowed(x, y):
+            x, y = (float(v) for v in rng.uniform(lo, ARENA - lo, 2))
+        return x, y
+
+    poses = np.array(world.initial_poses, dtype=float)
+    for pose in poses:
+        pose[0], pose[1] = clear(float(pose[0]), float(pose[1]), 2.0)
+    lists = [[t._replace(x=xy[0], y=xy[1]) for t in tasks
+              for xy in [clear(t.x, t.y, 1.0)]] for tasks in lists]
+    return dataclasses.replace(world, initial_poses=poses, world=geo), lists
+
+
+def completion_times(cfg: PhysicsConfig, kind: RobotType, root: Path | None = None,
+                     world_kind: str = "empty", config: Config | None = None) -> dict[int, float]:
+    """Completion time (s) of every task of the study scenario in ``world_kind`` (the
+    obstacle world needs the ``config`` for its inflation), all robots of ``kind``."""
+    _, factor, profile = kind
+    world, lists = _scenario(world_kind, config)
     profs = tuple(dataclasses.replace(profile, robot=i) for i in range(N_ROBOTS)) if profile else ()
     world = dataclasses.replace(world, factor_table=np.full_like(world.factor_table, factor),
                                 profiles=profs)
@@ -85,32 +127,35 @@ def stepping_cost(cfg: PhysicsConfig, root: Path | None = None) -> float:
 
 def dt_study(config: Config, dts: Sequence[float] = DTS,
              iterations: Sequence[int] = ITERATIONS, types: Sequence[RobotType] | None = None,
-             root: Path | None = None) -> dict[str, Any]:
-    """Run the grid (module docstring) for ``types`` (default :func:`robot_types`);
-    returns rows and the recommended dt (s)."""
+             root: Path | None = None, worlds: Sequence[str] = WORLDS) -> dict[str, Any]:
+    """Run the grid (module docstring) for ``types`` (default :func:`robot_types`) in
+    ``worlds``; returns rows and the recommended dt (s)."""
     cfg = config.physics
     kinds = list(types) if types is not None else robot_types(config)
     ref_cfg = dataclasses.replace(cfg, dt=FINE_DT, profile_dt=FINE_DT, control_every=1)
-    refs = {k[0]: completion_times(ref_cfg, k, root) for k in kinds}
+    refs = {(k[0], w): completion_times(ref_cfg, k, root, w, config) for k in kinds for w in worlds}
     grid = [(dt, its, 1) for dt in dts for its in iterations]
-    if cfg.control_every != 1:  # the configured controller rate, at the configured dt
-        grid.append((cfg.dt, cfg.solver_iterations, cfg.control_every))
+    if cfg.control_every != 1:  # the configured controller rate, at the configured dt(s)
+        for dt in dict.fromkeys((cfg.dt, cfg.profile_dt)):
+            grid.append((dt, cfg.solver_iterations, cfg.control_every))
     rows = []
     for dt, its, every in grid:
         c = dataclasses.replace(cfg, dt=dt, profile_dt=dt, solver_iterations=its,
                                 control_every=every)
-        diffs: dict[str, float] = {}
+        by_world: dict[str, dict[str, float]] = {w: {} for w in worlds}
         for kind in kinds:
             name = kind[0]
-            ref = refs[name]
-            got = ref if c == ref_cfg else completion_times(c, kind, root)
-            if set(got) != set(ref) or not ref:
-                diffs[name] = float("inf")  # a task not completed at this dt
-                continue
-            diffs[name] = max(abs(got[k] - ref[k]) / ref[k] for k in ref)
+            for w in worlds:
+                ref = refs[(name, w)]
+                got = ref if c == ref_cfg else completion_times(c, kind, root, w, config)
+                if set(got) != set(ref) or not ref:
+                    by_world[w][name] = float("inf")  # a task not completed at this dt
+                    continue
+                by_world[w][name] = max(abs(got[k] - ref[k]) / ref[k] for k in ref)
+        diffs = {k[0]: max(by_world[w][k[0]] for w in worlds) for k in kinds}
         row: dict[str, Any] = {"dt": dt, "steps_per_s": round(1.0 / dt), "solver_iterations": its,
-               "control_every": every, "max_rel_diff": diffs, "worst": max(diffs.values()),
-               "cpu_s_per_sim_s": stepping_cost(c, root)}
+               "control_every": every, "max_rel_diff": diffs, "max_rel_diff_by_world": by_world,
+               "worst": max(diffs.values()), "cpu_s_per_sim_s": stepping_cost(c, root)}
         log.info("dt 1/%d, %d iterations, control every %d: worst %.4f, %.4f cpu s per "
                  "sim s", row["steps_per_s"], its, every, row["worst"], row["cpu_s_per_sim_s"])
         rows.append(row)
@@ -119,20 +164,24 @@ def dt_study(config: Config, dts: Sequence[float] = DTS,
     return {"reference_dt": FINE_DT, "reference_iterations": cfg.solver_iterations,
             "tolerance": TOLERANCE, "types": [k[0] for k in kinds],
             "scenario": {"robots": N_ROBOTS, "tasks_each": N_TASKS, "arena_m": ARENA,
-                         "dwell_s": DWELL, "seed": SEED, "world": "empty"},
+                         "dwell_s": DWELL, "seed": SEED, "worlds": list(worlds),
+                         "obstacles": [ob._asdict() for ob in OBSTACLES]},
             "rows": rows, "recommended_dt": _largest_ok(rows, factor_names, cfg.solver_iterations),
             "recommended_profile_dt": _largest_ok(rows, profile_names, cfg.solver_iterations),
             "configured_dt": cfg.dt, "configured_profile_dt": cfg.profile_dt,
             "configured_control_every": cfg.control_every,
             "configured_within_tolerance": {
-                n: d <= TOLERANCE for n, d in _configured_row(rows, cfg)["max_rel_diff"].items()}}
+                **{n: d <= TOLERANCE for n, d in _configured_row(rows, cfg, cfg.dt)["max_rel_diff"].items()
+                   if n in factor_names},
+                **{n: d <= TOLERANCE for n, d in _configured_row(rows, cfg, cfg.profile_dt)["max_rel_diff"].items()
+                   if n in profile_names}}}
 
 
-def _configured_row(rows: list[dict[str, Any]], cfg: PhysicsConfig) -> dict[str, Any]:
-    """The row of the configured (dt, solver iterations, control_every)."""
+def _configured_row(rows: list[dict[str, Any]], cfg: PhysicsConfig, dt: float) -> dict[str, Any]:
+    """The row of ``dt`` s at the configured solver iterations and control_every."""
     for r in rows:
         if (r["dt"], r["solver_iterations"], r["control_every"]) == (
-                cfg.dt, cfg.solver_iterations, cfg.control_every):
+                dt, cfg.solver_iterations, cfg.control_every):
             return r
     return {"max_rel_diff": {}}
 

@@ -6,7 +6,7 @@ is a time multiplier, and the robot's bid keeps coming from the shared nominal e
 - ``payload``: ``value`` kg added to the chassis mass (inertia scaled with the mass); the
   wheels keep their 0.25 N m torque limit, so the robot accelerates and turns more slowly.
 - ``weak_motor``: the wheel torque limit is ``value`` N m instead of the URDF's.
-- ``wheel_radius``: the wheels' true radius is ``value`` m (the caster is moved so the
+- ``wheel_radius``: the wheels' true radius is ``value`` m (the casters are moved so the
   chassis stays level); the controller still converts speeds with the believed URDF radius.
 - ``low_traction``: tyre (wheel) lateral friction coefficient ``value`` instead of 1.0, so
   the wheels slip when the commanded acceleration needs more traction than ``mu * N``.
@@ -46,15 +46,16 @@ def urdf_wheel_radius(urdf: Path) -> float:
     root = ET.parse(urdf).getroot()
     for link in root.iter("link"):
         if "wheel" in link.get("name", ""):
-            cyl = link.find("collision/geometry/cylinder")
-            if cyl is not None:
-                return float(cyl.get("radius", "nan"))
-    raise ValueError(f"{urdf}: no wheel link with a cylinder collision shape")
+            for shape in ("cylinder", "sphere"):
+                geom = link.find(f"collision/geometry/{shape}")
+                if geom is not None:
+                    return float(geom.get("radius", "nan"))
+    raise ValueError(f"{urdf}: no wheel link with a cylinder or sphere collision shape")
 
 
 def body_urdf(urdf: Path, profile: RobotProfile | None) -> Path:
     """The URDF to load for a robot: ``urdf`` itself, or for ``wheel_radius`` a variant
-    (cached in the temp folder) with wheels of the true radius and the caster moved up
+    (cached in the temp folder) with wheels of the true radius and the casters moved up
     or down by the radius change."""
     if profile is None or profile.profile != "wheel_radius":
         return urdf
@@ -65,8 +66,8 @@ def body_urdf(urdf: Path, profile: RobotProfile | None) -> Path:
     shift = urdf_wheel_radius(urdf) - radius
     for link in root.iter("link"):
         if "wheel" in link.get("name", ""):
-            for cyl in link.iter("cylinder"):
-                cyl.set("radius", f"{radius:.6g}")
+            for geom in (*link.iter("cylinder"), *link.iter("sphere")):
+                geom.set("radius", f"{radius:.6g}")
     for joint in root.iter("joint"):
         origin = joint.find("origin")
         if "caster" in joint.get("name", "") and origin is not None:
