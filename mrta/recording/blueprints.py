@@ -4,13 +4,16 @@ Building a blueprint logs dozens of small entities (~2-8 ms, a large part of a r
 kinematic episode). The chunks of each layout are therefore built once per process and
 re-sent to every recording with the same layout (~0.6 ms). This uses the blueprint
 plumbing of the pinned rerun-sdk 0.41 (``bindings.new_blueprint`` / ``send_blueprint``);
-if that ever fails, the blueprint is sent the documented way.
+if that ever fails, the blueprint is sent the documented way. :func:`send_in_background`
+does it in a thread, so that it overlaps with the episode (rerun releases the GIL while
+it waits for its own threads); the recorder joins that thread before it closes the file.
 """
 
 from __future__ import annotations
 
 import logging
 import tempfile
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -22,9 +25,15 @@ from mrta.recording import layout as L
 log = logging.getLogger(__name__)
 
 _CHUNKS: dict[tuple[str, L.LayoutSpec], list[Any]] = {}
+_LOCK = threading.Lock()
 
 
 def _chunks(application_id: str, spec: L.LayoutSpec) -> list[Any]:
+    with _LOCK:
+        return _built(application_id, spec)
+
+
+def _built(application_id: str, spec: L.LayoutSpec) -> list[Any]:
     key = (application_id, spec)
     if key not in _CHUNKS:
         from rerun.blueprint.api import create_in_memory_blueprint
@@ -53,3 +62,19 @@ def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
     except Exception:  # pragma: no cover - only if the SDK internals change
         log.debug("cached blueprint failed; sending it the slow way", exc_info=True)
         rec.send_blueprint(L.episode_blueprint(spec), make_active=True, make_default=True)
+
+
+def _send_logged(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
+    try:
+        cached_blueprint(rec, spec)
+    except Exception:  # pragma: no cover - a recording without layout still holds its data
+        log.exception("could not send the blueprint; the viewer will use its default layout")
+
+
+def send_in_background(rec: rr.RecordingStream, spec: L.LayoutSpec) -> threading.Thread:
+    """Start sending the layout of ``spec`` to ``rec`` in a thread; ``join()`` it before
+    the stream is flushed and closed, so that the blueprint is in the file."""
+    thread = threading.Thread(target=_send_logged, args=(rec, spec), name="mrta-blueprint",
+                              daemon=True)
+    thread.start()
+    return thread

@@ -51,7 +51,6 @@ class RecordingBuffer:
     failures: list[tuple[float, int, str, tuple[int, ...]]] = field(default_factory=list)
     theta: list[tuple[float, int, float]] = field(default_factory=list)
     queue: list[tuple[float, int, float]] = field(default_factory=list)
-    score: list[tuple[float, float, float]] = field(default_factory=list)
     sample_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     sample_p: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
 

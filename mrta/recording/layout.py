@@ -100,13 +100,15 @@ def _recent(seconds: float) -> rrb.VisibleTimeRanges:
 
 
 def _plot(name: str, origin: str, legend: bool = False, contents: list[str] | None = None,
-          recent: float | None = None, styles: dict[Any, Any] | None = None) -> rrb.TimeSeriesView:
+          recent: float | None = None, styles: list[Any] | None = None) -> rrb.TimeSeriesView:
+    """A time-series view; ``styles``: archetypes used as the view's component defaults
+    (one blueprint entity per view instead of several per styled entity)."""
     axis = _whole_episode() if recent is None else rrb.TimeAxis(view_range=rr.TimeRange(
         start=rrb.TimeRangeBoundary.cursor_relative(seconds=-recent),
         end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.05 * recent)))
     return rrb.TimeSeriesView(
         name=name, origin=origin, contents=contents or ["$origin/**"], axis_x=axis,
-        plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=legend), overrides=styles)
+        plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=legend), defaults=styles)
 
 
 def _lines(n: int, width: float = 2.0, step: bool = False, **kw: Any) -> rr.SeriesLines:
@@ -115,23 +117,26 @@ def _lines(n: int, width: float = 2.0, step: bool = False, **kw: Any) -> rr.Seri
                           widths=[width] * n, interpolation_mode=STEP if step else None, **kw)
 
 
+#: map styles written with the data (not in the blueprint): (colour, radius in ui points)
+FAILED_CROSS = ((255, 60, 60), -3.0)
+DONE_DOT = (STATE_COLOURS["completed"], -3.0)
+LOST_CROSS = (STATE_COLOURS["failed"], -1.5)
+
+
 def arena_view(s: float) -> rrb.Spatial3DView:
     """Top-down camera framing the ``s``-metre arena; trails and completed tasks limited to
-    the recent past so the map stays readable."""
+    the recent past so the map stays readable. Styles are view defaults (arrows, task
+    points with labels, trail width); the few entities styled otherwise carry their
+    colour and radius in the data (``FAILED_CROSS``, ``DONE_DOT``, ``LOST_CROSS``)."""
     eye = rrb.EyeControls3D(position=(s / 2, s / 2, 1.08 * s), look_target=(s / 2, s / 2, 0),
                             eye_up=(0, 1, 0))
     size = marker_length(s)
-    styles: dict[Any, Any] = {
-        TRAILS: [_recent(TRAIL_S), rr.LineStrips3D.from_fields(radii=[-1.2])],
-        ROBOTS: rr.Arrows3D.from_fields(radii=[0.16 * size], show_labels=True),
-        FAILED: rr.LineStrips3D.from_fields(colors=[(255, 60, 60)], radii=[-3.0]),
-        TASKS_OPEN: rr.Points3D.from_fields(radii=[-4.5], show_labels=True),
-        TASKS_DONE: [_recent(DONE_S), rr.Points3D.from_fields(
-            radii=[-3.0], colors=[STATE_COLOURS["completed"]])],
-        TASKS_FAILED: rr.LineStrips3D.from_fields(colors=[STATE_COLOURS["failed"]], radii=[-1.5]),
-    }
+    defaults = [rr.Arrows3D.from_fields(radii=[0.16 * size], show_labels=True),
+                rr.Points3D.from_fields(radii=[-4.5], show_labels=True),
+                rr.LineStrips3D.from_fields(radii=[-1.2])]
     return rrb.Spatial3DView(name="Arena (top view)", origin="/world", eye_controls=eye,
-                             line_grid=False, overrides=styles)
+                             line_grid=False, defaults=defaults,
+                             overrides={TRAILS: _recent(TRAIL_S), TASKS_DONE: _recent(DONE_S)})
 
 
 def episode_blueprint(spec: LayoutSpec) -> rrb.Blueprint:
@@ -153,27 +158,27 @@ def episode_blueprint(spec: LayoutSpec) -> rrb.Blueprint:
         row_shares=[3, 1.5])
     plots: list[rrb.Container | rrb.View] = [
         _plot("theta (lines) vs true factor (dots)", "/metrics", contents=[THETA, TRUE_FACTOR],
-              styles={THETA: _lines(n, 2.5, step=True), TRUE_FACTOR: rr.SeriesPoints(
+              styles=[_lines(n, 2.5, step=True), rr.SeriesPoints(
                   colors=[robot_colour(i, n) for i in range(n)],
                   names=[f"{x} true f" for x in robot_names(n)], markers=["circle"] * n,
-                  marker_sizes=[2.5] * n)}),
-        _plot("Queue length (tasks)", QUEUE, legend=True, styles={QUEUE: _lines(n, step=True)}),
+                  marker_sizes=[2.5] * n)]),
+        _plot("Queue length (tasks)", QUEUE, legend=True, styles=[_lines(n, step=True)]),
         _plot("Score = reward / cost", TEAM_SCORE,
-              styles={TEAM_SCORE: rr.SeriesLines(colors=[(240, 240, 240)], widths=[2.0])})]
+              styles=[rr.SeriesLines(colors=[(240, 240, 240)], widths=[2.0])])]
     shares = [3.0, 2.5, 2.0]
     if spec.speeds:
         plots.append(rrb.Grid(*[_plot(
             f"R{i} speed (m/s)", speed_path(i), legend=i == 0, recent=120.0,
-            styles={speed_path(i): rr.SeriesLines(
+            styles=[rr.SeriesLines(
                 colors=[(150, 150, 150), robot_colour(i, n), (255, 255, 255)],
-                names=["commanded", "wheels", "body"], widths=[3.5, 2.0, 1.0])})
+                names=["commanded", "wheels", "body"], widths=[3.5, 2.0, 1.0])])
             for i in range(n)], grid_columns=3))
         shares.append(3.5)
     plots.append(rrb.Horizontal(
         _plot("Team cost (s)", TEAM_COST,
-              styles={TEAM_COST: rr.SeriesLines(colors=[(230, 150, 60)], widths=[2.0])}),
+              styles=[rr.SeriesLines(colors=[(230, 150, 60)], widths=[2.0])]),
         _plot("Team reward", TEAM_REWARD,
-              styles={TEAM_REWARD: rr.SeriesLines(colors=[(120, 190, 250)], widths=[2.0])})))
+              styles=[rr.SeriesLines(colors=[(120, 190, 250)], widths=[2.0])])))
     shares.append(2.0)
     return rrb.Blueprint(
         rrb.Horizontal(left, rrb.Vertical(*plots, row_shares=shares), column_shares=[1.1, 1]),

@@ -31,7 +31,7 @@ from mrta.motion.base import Task
 from mrta.observers import AuctionRecord, CompletionRecord, EpisodeObserver, EpisodeStart
 from mrta.recording import layout as L
 from mrta.recording import series, writers
-from mrta.recording.blueprints import cached_blueprint
+from mrta.recording.blueprints import send_in_background
 from mrta.recording.buffer import Flush, RecordingBuffer
 from mrta.recording.writers import Box, Cylinder
 
@@ -92,6 +92,10 @@ class RerunRecorder(EpisodeObserver):
             None if thetas0 is None else np.asarray(thetas0, dtype=np.float64),
             walls, list(obstacles), trail_every)
         self.live = spawn is not None or connect is not None
+        b = self.buf
+        self._task_event, self._auction = b.task_events.append, b.auctions.append
+        self._completion, self._theta, self._queue = (b.completions.append, b.theta.append,
+                                                      b.queue.append)
         rid = recording_id or str(uuid.uuid5(uuid.NAMESPACE_URL,
                                              f"{application_id}/{cfg.seed}/{self.name}"))
         if spawn is not None and not 1 <= spawn <= 65535:
@@ -136,7 +140,6 @@ class RerunRecorder(EpisodeObserver):
             if not sinks:
                 raise MrtaError("recording: give a file, spawn or connect")
             self.rec.set_sinks(*sinks)
-            cached_blueprint(self.rec, spec)
         except MrtaError:
             self.rec.disconnect()
             raise
@@ -144,6 +147,7 @@ class RerunRecorder(EpisodeObserver):
             self.rec.disconnect()
             where = self.path if self.path is not None else "recording"
             raise MrtaError(f"{where}: cannot open the recording ({exc})") from None
+        self._layout = send_in_background(self.rec, spec)  # joined in close()
 
     # -- hooks (append only) ------------------------------------------------------------
     def on_start(self, start: EpisodeStart) -> None:
@@ -157,35 +161,33 @@ class RerunRecorder(EpisodeObserver):
             b.thetas0 = (np.array(start.true_factors, dtype=np.float64)
                             if start.strategy == "known_state" else np.ones(n))
 
+    # the hooks run ~2000 times per episode: bound appends, no other work (the latest
+    # sim time is taken from the buffered events when writing)
     def on_announce(self, time: float, task: Task) -> None:
-        self.buf.task_events.append((time, task.task_id, 0, -1))
-        self.buf.last_time = time
+        self._task_event((time, task.task_id, 0, -1))
         if self.live:
+            self.buf.last_time = time
             self._maybe_flush(time)
 
     def on_auction(self, record: AuctionRecord) -> None:
-        self.buf.auctions.append(record)
-        w = -1 if record.winner is None else record.winner
-        self.buf.task_events.append((record.time, record.task.task_id, 1 if w >= 0 else 3, w))
-        self.buf.last_time = record.time
+        self._auction(record)
+        w = record.winner
+        self._task_event((record.time, record.task.task_id, 3, -1) if w is None
+                         else (record.time, record.task.task_id, 1, w))
 
     def on_completion(self, record: CompletionRecord) -> None:
-        self.buf.completions.append(record)
-        self.buf.task_events.append((record.time, record.task_id, 2, record.robot))
-        self.buf.last_time = record.time
+        self._completion(record)
+        self._task_event((record.time, record.task_id, 2, record.robot))
 
     def on_failure(self, time: float, robot: int, reason: str, task_ids: tuple[int, ...]) -> None:
         self.buf.failures.append((time, robot, reason, task_ids))
-        self.buf.last_time = time
+        self.buf.last_time = max(self.buf.last_time, time)
 
     def on_theta(self, time: float, robot: int, theta: float) -> None:
-        self.buf.theta.append((time, robot, theta))
+        self._theta((time, robot, theta))
 
     def on_queue(self, time: float, robot: int, length: int) -> None:
-        self.buf.queue.append((time, robot, float(length)))
-
-    def on_score(self, time: float, total_cost: float, total_reward: float) -> None:
-        self.buf.score.append((time, total_cost, total_reward))
+        self._queue((time, robot, length))
 
     def on_poses(self, time: float, poses: np.ndarray) -> None:
         if self._trace:  # sampled for another observer: the keyframes are exact already
@@ -214,6 +216,7 @@ class RerunRecorder(EpisodeObserver):
         finally:
             if self._trace:
                 self.backend.trace_motion = False
+            self._layout.join()  # the blueprint is in the file before it is closed
             try:
                 self.rec.flush()
             except Exception as exc:  # e.g. a viewer that never came up or went away
@@ -260,6 +263,9 @@ class RerunRecorder(EpisodeObserver):
         self._write(hi=np.inf)
 
     def _write(self, hi: float) -> None:
+        b = self.buf
+        if b.task_events:  # hooks arrive in time order; the last task event is the latest
+            b.last_time = max(b.last_time, b.task_events[-1][0])
         out = Flush(self.rec, self._lo, hi, self.styled)
         self.buf.sample_t, self.buf.sample_p = self.pose_samples()
         for part in series.PARTS[:1] + writers.PARTS + series.PARTS[1:]:  # card first

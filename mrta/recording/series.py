@@ -41,7 +41,7 @@ def _send(out: Flush, path: str, times: np.ndarray, values: np.ndarray) -> None:
 
 def write_metrics(b: RecordingBuffer, out: Flush) -> None:
     """theta (from t = 0) and true factor (dots) per robot, queue lengths (steps), team
-    cost, reward and score."""
+    cost, reward and score (after every completion, from the queues: :func:`_team_score`)."""
     st = b.start
     assert st is not None
     n = len(st.true_factors)
@@ -58,14 +58,33 @@ def write_metrics(b: RecordingBuffer, out: Flush) -> None:
         _send(out, L.TRUE_FACTOR, tf, np.tile(np.asarray(st.true_factors, dtype=np.float64), (k, 1)))
     t, v = _held(n, np.zeros(n), b.queue, end)
     _send(out, L.QUEUE, t, v)
-    sc = list(b.score)
-    if b.result is not None:
-        sc.append((b.result.sim_time, b.result.total_cost, b.result.total_reward))
-    if sc:
-        a = np.asarray(sc, dtype=np.float64)
+    a = _team_score(b, t, v)
+    if len(a):
         score = np.where(a[:, 1] > 0, a[:, 2] / np.maximum(a[:, 1], 1e-12), 0.0)
         for path, vals in ((L.TEAM_COST, a[:, 1]), (L.TEAM_REWARD, a[:, 2]), (L.TEAM_SCORE, score)):
             send_rows(out, path, rr.Scalars, a[:, 0], scalars=vals)
+
+
+def _team_score(b: RecordingBuffer, qt: np.ndarray, qv: np.ndarray) -> np.ndarray:
+    """Rows (time s, team cost s, team reward) after each completion, plus the result's.
+
+    A robot's cost clock runs exactly while its task list is not empty (the ledger's
+    rule), so the team cost at t is the integral of the number of robots with a non-empty
+    queue (rows ``qt`` (m,) s, ``qv`` (m, n) held queue lengths) up to t; the reward is the
+    sum of the completed tasks' rewards. This spares the engine a team-cost sum per
+    completion (``on_score``)."""
+    rows: list[np.ndarray] = []
+    if b.completions:
+        ct = np.array([c.time for c in b.completions], dtype=np.float64)
+        reward = np.cumsum([c.reward for c in b.completions], dtype=np.float64)
+        busy = (qv > 0).sum(axis=1).astype(np.float64)
+        cum = np.concatenate([[0.0], np.cumsum(busy[:-1] * np.diff(qt))])
+        i = np.maximum(np.searchsorted(qt, ct, side="right") - 1, 0)
+        cost = cum[i] + busy[i] * (ct - qt[i])
+        rows.append(np.column_stack([ct, cost, reward]))
+    if b.result is not None:
+        rows.append(np.array([[b.result.sim_time, b.result.total_cost, b.result.total_reward]]))
+    return np.concatenate(rows) if rows else np.zeros((0, 3))
 
 
 def write_speeds(b: RecordingBuffer, out: Flush) -> None:

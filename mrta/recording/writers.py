@@ -16,7 +16,7 @@ import pyarrow as pa
 import rerun as rr
 
 from mrta.recording import layout as L
-from mrta.recording.rows import send_rows, strips_array
+from mrta.recording.rows import colours_u32, send_rows, strips_array
 
 if TYPE_CHECKING:  # pragma: no cover
     from mrta.recording.buffer import Flush, RecordingBuffer
@@ -122,8 +122,12 @@ def _write_failed_marks(b: RecordingBuffer, out: Flush, size: float) -> None:
         t_list.append(t)
     # latest-at: each row holds every cross drawn so far
     rows = [np.asarray(strips[: 2 * (k + 1)], dtype=np.float64) for k in range(len(t_list))]
-    send_rows(out, L.FAILED, rr.LineStrips3D, t_list, [len(x) for x in rows],
-              strips=strips_array(np.concatenate(rows)))
+    counts = [len(x) for x in rows]
+    colour, radius = L.FAILED_CROSS
+    send_rows(out, L.FAILED, rr.LineStrips3D, t_list, counts,
+              strips=strips_array(np.concatenate(rows)),
+              colors=np.tile(np.array(colour, dtype=np.uint8), (sum(counts), 1)),
+              radii=np.full(sum(counts), radius, dtype=np.float32))
 
 
 def write_poses(b: RecordingBuffer, out: Flush) -> None:
@@ -182,20 +186,32 @@ def write_tasks(b: RecordingBuffer, out: Flush) -> None:
     times = times[times < big]
     if len(times) == 0:
         return
-    vis = (times[:, None] >= announced[None, :]) & (times[:, None] < closed[None, :])
-    rows, cols = np.nonzero(vis)
+    # row r shows task j while times[r] in [announced_j, closed_j): rows first..last-1
+    first = np.searchsorted(times, announced)
+    last = np.searchsorted(times, closed)
+    per_row = np.zeros(len(times) + 1, dtype=np.int64)
+    np.add.at(per_row, first, 1)
+    np.add.at(per_row, last, -1)
+    per_row = np.cumsum(per_row)[:-1]  # open tasks in each snapshot
+    vis = (np.arange(len(times))[:, None] >= first[None, :]) & \
+        (np.arange(len(times))[:, None] < last[None, :])
+    rows, cols = np.divmod(np.flatnonzero(vis), len(ids))  # row-major: by row, then task id
     is_assigned = times[rows] >= assigned[cols]
-    # labels: 2j "T12" (announced), 2j+1 "T12>R3" (assigned; the last winner)
-    which = 2 * cols + is_assigned
-    names = pa.array([x for k, w in zip(ids, winner) for x in (f"T{k}", f"T{k}>R{w}")],
+    # labels: "T12" (announced) for task j at j, "T12>R3" (assigned; the last winner) at m + j
+    plain = [f"T{k}" for k in ids.tolist()]
+    names = pa.array(plain + [f"{p}>R{w}" for p, w in zip(plain, winner.tolist())],
                      type=pa.utf8())
-    palette = np.array([L.STATE_COLOURS["announced"], L.STATE_COLOURS["assigned"]], dtype=np.uint8)
-    send_rows(out, L.TASKS_OPEN, rr.Points3D, times, vis.sum(axis=1), positions=xyz[cols],
-              colors=palette[is_assigned.astype(np.int64)], labels=names.take(pa.array(which)))
+    labels = names.take(pa.array(cols + len(ids) * is_assigned))
+    palette = colours_u32(np.array([L.STATE_COLOURS["announced"], L.STATE_COLOURS["assigned"]]))
+    send_rows(out, L.TASKS_OPEN, rr.Points3D, times, per_row, positions=xyz[cols],
+              colors=palette[is_assigned.astype(np.int64)], labels=labels)
     is_done = code == 2
     if is_done.any():
-        send_rows(out, L.TASKS_DONE, rr.Points3D, ev[is_done, 0],
-                  np.ones(int(is_done.sum()), dtype=np.int64), positions=xyz[j[is_done]])
+        k = int(is_done.sum())
+        colour, radius = L.DONE_DOT
+        send_rows(out, L.TASKS_DONE, rr.Points3D, ev[is_done, 0], np.ones(k, dtype=np.int64),
+                  positions=xyz[j[is_done]], radii=np.full(k, radius, dtype=np.float32),
+                  colors=np.tile(np.array(colour, dtype=np.uint8), (k, 1)))
     is_lost = code == 3
     if is_lost.any():
         fj = j[is_lost]
@@ -205,9 +221,13 @@ def write_tasks(b: RecordingBuffer, out: Flush) -> None:
                         + [[[x - d, y + d, 0.05], [x + d, y - d, 0.05]] for x, y, _ in xyz[fj]])
         k = len(fj)
         rows_idx = [np.r_[0:j + 1, k:k + j + 1] for j in range(k)]  # every cross so far
+        m = sum(len(i) for i in rows_idx)
+        colour, radius = L.LOST_CROSS
         send_rows(out, L.TASKS_FAILED, rr.LineStrips3D, failed,
                   [len(i) for i in rows_idx],
-                  strips=strips_array(np.concatenate([segs[i] for i in rows_idx])))
+                  strips=strips_array(np.concatenate([segs[i] for i in rows_idx])),
+                  colors=np.tile(np.array(colour, dtype=np.uint8), (m, 1)),
+                  radii=np.full(m, radius, dtype=np.float32))
 
 
 PARTS: tuple[Callable[[RecordingBuffer, Flush], None], ...] = (write_scene, write_poses, write_tasks)
