@@ -100,15 +100,18 @@ def _recent(seconds: float) -> rrb.VisibleTimeRanges:
 
 
 def _plot(name: str, origin: str, legend: bool = False, contents: list[str] | None = None,
-          recent: float | None = None, styles: list[Any] | None = None) -> rrb.TimeSeriesView:
+          recent: float | None = None, styles: list[Any] | None = None,
+          overrides: dict[Any, Any] | None = None) -> rrb.TimeSeriesView:
     """A time-series view; ``styles``: archetypes used as the view's component defaults
-    (one blueprint entity per view instead of several per styled entity)."""
+    (one blueprint entity per view instead of several per styled entity); ``overrides``
+    only where an entity needs another visualizer than its view's default."""
     axis = _whole_episode() if recent is None else rrb.TimeAxis(view_range=rr.TimeRange(
         start=rrb.TimeRangeBoundary.cursor_relative(seconds=-recent),
         end=rrb.TimeRangeBoundary.cursor_relative(seconds=0.05 * recent)))
     return rrb.TimeSeriesView(
         name=name, origin=origin, contents=contents or ["$origin/**"], axis_x=axis,
-        plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=legend), defaults=styles)
+        plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=legend), defaults=styles,
+        overrides=overrides)
 
 
 def _lines(n: int, width: float = 2.0, step: bool = False, **kw: Any) -> rr.SeriesLines:
@@ -158,10 +161,11 @@ def episode_blueprint(spec: LayoutSpec) -> rrb.Blueprint:
         row_shares=[3, 1.5])
     plots: list[rrb.Container | rrb.View] = [
         _plot("theta (lines) vs true factor (dots)", "/metrics", contents=[THETA, TRUE_FACTOR],
-              styles=[_lines(n, 2.5, step=True), rr.SeriesPoints(
+              styles=[_lines(n, 2.5, step=True)],
+              overrides={TRUE_FACTOR: rr.SeriesPoints(  # dots, not the view's default lines
                   colors=[robot_colour(i, n) for i in range(n)],
                   names=[f"{x} true f" for x in robot_names(n)], markers=["circle"] * n,
-                  marker_sizes=[2.5] * n)]),
+                  marker_sizes=[2.5] * n)}),
         _plot("Queue length (tasks)", QUEUE, legend=True, styles=[_lines(n, step=True)]),
         _plot("Score = reward / cost", TEAM_SCORE,
               styles=[rr.SeriesLines(colors=[(240, 240, 240)], widths=[2.0])])]

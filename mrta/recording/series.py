@@ -106,12 +106,13 @@ def write_events(b: RecordingBuffer, out: Flush) -> None:
         if a.winner is None:
             rows.append((a.time, len(rows), "WARN", f"{re}T{a.task.task_id}: no robot in range, task lost"))
             continue
-        w = a.winner
-        nxt = min(((b, k) for k, b in a.adjusted_bids.items() if k != w), default=None)
+        w, adj = a.winner, a.adjusted_bids
+        # the runner-up: lowest adjusted bid of another robot (ties: lowest id)
+        nxt = next((p for p in sorted(zip(adj.values(), adj.keys())) if p[1] != w), None)
         runner = f", next R{nxt[1]} {nxt[0]:.0f} s" if nxt else ", sole bidder"
         rows.append((a.time, len(rows), "INFO",
-                     f"{re}T{a.task.task_id} -> R{a.winner}: {a.adjusted_bids[a.winner]:.0f} s "
-                     f"(raw {a.raw_bids[a.winner]:.0f} s{runner}; {len(a.bidders)} bids, by R{a.auctioneer})"))
+                     f"{re}T{a.task.task_id} -> R{w}: {adj[w]:.0f} s "
+                     f"(raw {a.raw_bids[w]:.0f} s{runner}; {len(a.bidders)} bids, by R{a.auctioneer})"))
     for c in b.completions:
         rows.append((c.time, len(rows), "INFO",
                      f"T{c.task_id} done by R{c.robot}: {c.actual:.0f} s, bid {c.raw_bid:.0f} s "
@@ -127,7 +128,7 @@ def write_events(b: RecordingBuffer, out: Flush) -> None:
         res = b.result
         rows.append((res.sim_time, len(rows), "INFO",
                      f"episode end: score {res.score:.5f}, {res.tasks_completed}/{res.tasks_total} tasks"))
-    rows.sort(key=lambda x: (x[0], x[1]))
+    rows.sort()  # by time, then order of appending (unique: the texts are never compared)
     send_rows(out, L.EVENTS, rr.TextLog, [x[0] for x in rows], text=[x[3] for x in rows],
               level=[x[2] for x in rows])
 

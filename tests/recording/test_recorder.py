@@ -24,16 +24,21 @@ NAME = "policy_learner mu=2 poor=3 run 0 kinematic"
 
 
 class PoseLog(EpisodeObserver):
-    """The engine's own pose samples (every 0.5 s): the ground truth of the map."""
+    """The engine's own pose samples (every 0.5 s) and team score hook: the ground truth
+    of the map and of the cost / reward plots."""
 
     def __init__(self) -> None:
         self.pose_sample_dt = 0.5
         self.t: list[float] = []
         self.p: list[np.ndarray] = []
+        self.score: list[tuple[float, float, float]] = []
 
     def on_poses(self, time: float, poses: np.ndarray) -> None:
         self.t.append(time)
         self.p.append(np.array(poses))
+
+    def on_score(self, time: float, total_cost: float, total_reward: float) -> None:
+        self.score.append((time, total_cost, total_reward))
 
 
 def record_episode(cfg, team, learned, paths, strategy="policy_learner", extra=()):
@@ -119,6 +124,50 @@ def test_blueprint_time_ranges_and_camera(recorded, cfg):
     eye = [v["columns"] for k, v in bp.items() if k.endswith("/EyeControls3D")][0]
     np.testing.assert_allclose(eye["EyeControls3D:position"][-1][0], [s / 2, s / 2, 1.08 * s])
     np.testing.assert_allclose(eye["EyeControls3D:look_target"][-1][0], [s / 2, s / 2, 0.0])
+
+
+def test_styles_view_defaults_and_true_factor_dots(recorded, cfg):
+    """Styles live in the views' component defaults (a few blueprint entities, not three
+    per styled entity); the true factor keeps an override that draws it as dots; the map
+    entities styled otherwise carry their colour and radius in the data."""
+    path, _, _, data = recorded
+    bp = read_rrd(path, blueprint=True)
+    view_of = {k: _last(v, "ViewBlueprint:display_name")[0] for k, v in bp.items()
+               if _last(v, "ViewBlueprint:display_name")}
+    defaults = {view_of[k.removesuffix("/defaults")]: v for k, v in bp.items()
+                if k.endswith("/defaults")}
+    arena = defaults["Arena (top view)"]
+    assert _last(arena, "Points3D:radii") == [-4.5] and _last(arena, "Points3D:show_labels") == [True]
+    assert _last(arena, "Arrows3D:show_labels") == [True]
+    assert _last(arena, "LineStrips3D:radii") == [pytest.approx(-1.2)]
+    n = cfg.team.n_robots
+    theta = defaults["theta (lines) vs true factor (dots)"]
+    assert _last(theta, "SeriesLines:names") == L.robot_names(n)
+    assert _last(defaults["Queue length (tasks)"], "SeriesLines:interpolation_mode") == [2]  # steps
+    dots = [v for k, v in bp.items()
+            if f"/overrides{L.TRUE_FACTOR}/visualizers/" in k]
+    assert dots and _last(dots[0], "VisualizerInstruction:visualizer_type") == ["SeriesPoints"]
+    assert _last(dots[0], "SeriesPoints:names")[0] == "R0 true f"
+    done = data[L.TASKS_DONE]["columns"]
+    grey = int.from_bytes(bytes(L.STATE_COLOURS["completed"]), "big")
+    assert {c for row in done["Points3D:colors"] for c in row} == {grey}
+    assert {r for row in done["Points3D:radii"] for r in row} == {L.DONE_DOT[1]}
+
+
+def test_team_cost_and_reward_equal_the_engines(recorded):
+    """The recorder derives the team cost from the queues (a robot's clock runs while its
+    list is not empty); it equals the engine's own on_score figures at every completion."""
+    _, res, truth, data = recorded
+    assert len(truth.score) == res.tasks_completed
+    want = np.asarray(truth.score)
+    for path, col in ((L.TEAM_COST, 1), (L.TEAM_REWARD, 2)):
+        e = data[path]
+        got = np.asarray(e["columns"]["Scalars:scalars"], dtype=np.float64)[:, 0]
+        np.testing.assert_allclose(e["time"][:-1], want[:, 0])
+        np.testing.assert_allclose(got[:-1], want[:, col], rtol=1e-9)
+    score = np.asarray(data[L.TEAM_SCORE]["columns"]["Scalars:scalars"], dtype=np.float64)[:, 0]
+    np.testing.assert_allclose(score[:-1], want[:, 2] / want[:, 1], rtol=1e-9)
+    assert score[-1] == pytest.approx(res.score)
 
 
 def test_robot_arrows_follow_the_exact_kinematic_motion(recorded, cfg):
