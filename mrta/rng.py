@@ -9,10 +9,12 @@ order, worker count or executor. Never use ``random`` or ``np.random`` globals.
 from __future__ import annotations
 
 import zlib
+from statistics import NormalDist
 
 import numpy as np
 
 Key = str | int | float
+_STANDARD_NORMAL = NormalDist()
 
 
 def _word(part: Key) -> int:
@@ -35,3 +37,25 @@ def seed_sequence(seed: int, *path: Key) -> np.random.SeedSequence:
 def generator(seed: int, *path: Key) -> np.random.Generator:
     """A PCG64 Generator for ``path`` under ``seed``: same inputs, same stream."""
     return np.random.Generator(np.random.PCG64(seed_sequence(seed, *path)))
+
+
+def stream_key(entropy: int, *path: int) -> int:
+    """A 64-bit key that depends only on ``entropy`` and the integer ``path`` (the first
+    word of ``SeedSequence(entropy, spawn_key=path)``): seeds a :func:`counter_normal`
+    stream."""
+    return int(np.random.SeedSequence(entropy=entropy, spawn_key=path).generate_state(1, np.uint64)[0])
+
+
+_MASK64 = (1 << 64) - 1
+
+
+def counter_normal(key: int, counter: int) -> float:
+    """Standard normal number ``counter`` (>= 0) of the stream seeded by ``key``:
+    counter-based (SplitMix64's output at that position, as a uniform in (0, 1), through
+    the inverse normal CDF), so any entry can be drawn alone, in any order, and is the
+    same whoever asks. ~1 us; for tables too large to draw sequentially."""
+    z = (key + (counter + 1) * 0x9E3779B97F4A7C15) & _MASK64
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    z ^= z >> 31
+    return _STANDARD_NORMAL.inv_cdf(((z >> 11) + 0.5) * 2.0 ** -53)

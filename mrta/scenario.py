@@ -14,11 +14,16 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from mrta.config import Config, ConfigError, RobotProfile
+from mrta.factor_table import FactorTable
 from mrta.motion.base import Fault, MotionParams, Task, WorldSpec
 from mrta.motion.degradation import FactorChange, RobotSchedule
 from mrta.world import World, make_world
 
 MAX_REDRAWS = 10_000  # per point, before giving up on a crowded map
+EXACT_STREAM_MAX_ENTRIES = 1_000_000
+"""Factor tables (n_robots x n_tasks entries) up to this size draw the per-task noise from
+the scenario's sequential stream (every experiment config, the paper's 6-robot teams);
+larger ones draw each entry on demand, keyed by (robot, task): see :func:`_task_factors`."""
 
 
 @dataclass(frozen=True)
@@ -89,12 +94,13 @@ class Scenario:
     """One episode's world.
 
     initial_poses: (n_robots, 3) as (x m, y m, yaw rad); tasks: in announcement order
-    (time, then auctioneer); factor_table: (n_robots, n_tasks) per-task execution factors.
+    (time, then auctioneer); factor_table: (n_robots, n_tasks) per-task execution factors
+    (:class:`~mrta.factor_table.FactorTable`).
     """
 
     initial_poses: np.ndarray
     tasks: tuple[Task, ...]
-    factor_table: np.ndarray
+    factor_table: FactorTable
     faults: tuple[Fault, ...] = ()
     profiles: tuple[RobotProfile | None, ...] = ()
     schedules: tuple[RobotSchedule, ...] = ()
@@ -148,21 +154,40 @@ def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
         Task(tid, i, float(targets[i, j, 0]), float(targets[i, j, 1]), cfg.tasks.dwell, t)
         for tid, (t, i, j) in enumerate(entries)
     )
-    table = np.ones((n, len(tasks)))
     world = make_world(cfg)
     if world is not None or cfg.physics.robot_collisions:  # after every draw above
         poses, tasks = _respect_world(cfg, world, poses, tasks, rng)
     if team.physical:  # every robot runs its calibrated scalar (the physics ignores it)
-        table *= team.true_factors[:, None]
+        table = FactorTable(team.true_factors, len(tasks))
         return Scenario(poses, tasks, table, faults, team.profiles, team_schedules(cfg, team))
-    # the noise of row i is the i-th block of len(tasks) draws (the same stream as one
-    # (n, n_tasks) draw); rows after the last poor robot are never used, so never drawn
+    return Scenario(poses, tasks, _task_factors(cfg, team, len(tasks), rng), faults,
+                    schedules=team_schedules(cfg, team))
+
+
+def _task_factors(cfg: Config, team: Team, n_tasks: int, rng: np.random.Generator) -> FactorTable:
+    """The poor robots' per-task factors max(f_i + N(0, task_factor_sigma), min_factor).
+
+    Up to :data:`EXACT_STREAM_MAX_ENTRIES` table entries: row i is the i-th block of
+    ``n_tasks`` draws of ``rng`` (the same stream as one (n_robots, n_tasks) draw; rows
+    after the last poor robot are never drawn, good robots' rows are drawn and dropped).
+    Larger tables: each entry is a counter-based draw keyed by one word of ``rng`` and
+    (robot, task) (:func:`mrta.rng.keyed_normal`), made when a backend first reads it —
+    equally distributed, not the same values as the sequential stream."""
+    n, sigma, floor = team.n_robots, cfg.team.task_factor_sigma, cfg.team.min_factor
     poor = set(team.poor)
+    if n * n_tasks > EXACT_STREAM_MAX_ENTRIES:
+        entropy = int(rng.integers(0, 2 ** 63))
+        return FactorTable(np.ones(n), n_tasks, keyed={i: float(team.true_factors[i]) for i in poor},
+                           sigma=sigma, floor=floor, entropy=entropy)
+    rows: dict[int, np.ndarray] = {}
+    skipped = np.empty(n_tasks)
     for i in range(max(poor, default=-1) + 1):
-        noise = rng.normal(0.0, cfg.team.task_factor_sigma, size=len(tasks))
         if i in poor:
-            table[i] = np.maximum(team.true_factors[i] + noise, cfg.team.min_factor)
-    return Scenario(poses, tasks, table, faults, schedules=team_schedules(cfg, team))
+            noise = rng.normal(0.0, sigma, size=n_tasks)
+            rows[i] = np.maximum(team.true_factors[i] + noise, floor)
+        else:  # the same draws as rng.normal(0.0, sigma, n_tasks), not kept
+            rng.standard_normal(out=skipped)
+    return FactorTable(np.ones(n), n_tasks, rows=rows)
 
 
 def _respect_world(cfg: Config, world: World | None, poses: np.ndarray,

@@ -157,7 +157,7 @@ def test_common_random_numbers_across_strategies(small_cfg: Config) -> None:
     assert len(small_cfg.experiment.strategies) == 4
     for run in (0, 1):
         ref_poses, ref_table, ref_tasks = seen["naive", run]
-        assert np.any(ref_table != 1.0)  # the poor robots' per-task factors are drawn
+        assert np.any(np.asarray(ref_table) != 1.0)  # the poor robots' per-task factors are drawn
         for strategy in small_cfg.experiment.strategies:
             poses, table, tasks = seen[strategy, run]
             assert np.array_equal(poses, ref_poses), strategy

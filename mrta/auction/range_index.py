@@ -17,14 +17,19 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 Pose = tuple[float, float, float]
+SpeedBound = float | Callable[[], float]
 
 
 class RangeIndex:
-    """comm_range: m; speed_bound: m/s, no robot moves faster; rebuild_fraction: the
-    largest margin, as a fraction of the comm range, before the tree is rebuilt."""
+    """comm_range: m; speed_bound: m/s, no robot moves faster; or a callable giving,
+    at each query, a bound of every robot's speed since the episode began (it may grow
+    over time: :meth:`mrta.motion.kinematic.KinematicBackend.speed_bound`);
+    rebuild_fraction: the largest margin, as a fraction of the comm range, before the
+    tree is rebuilt."""
 
-    def __init__(self, comm_range: float, speed_bound: float, rebuild_fraction: float = 0.5) -> None:
-        if not (comm_range >= 0.0 and speed_bound >= 0.0):
+    def __init__(self, comm_range: float, speed_bound: SpeedBound,
+                 rebuild_fraction: float = 0.5) -> None:
+        if not (comm_range >= 0.0 and (callable(speed_bound) or speed_bound >= 0.0)):
             raise ValueError("comm_range and speed_bound must be >= 0")
         self.comm_range = comm_range
         self.speed_bound = speed_bound
@@ -41,7 +46,8 @@ class RangeIndex:
 
         pose_of(robot) -> current pose; all_poses() -> every robot's current pose (used
         to rebuild the tree)."""
-        margin = self.speed_bound * (t - self._t0)
+        bound = self.speed_bound() if callable(self.speed_bound) else self.speed_bound
+        margin = bound * (t - self._t0)
         if self._tree is None or margin > self.max_margin or margin < 0.0:
             xy = np.array([p[:2] for p in all_poses()], dtype=float).reshape(-1, 2)
             self._tree, self._t0, margin = cKDTree(xy), t, 0.0

@@ -6,7 +6,8 @@ robots are alive; knows nothing of costs, rewards or observers.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from typing import cast
 
 from mrta.auction.auctioneer import choose_winner, robots_in_range
 from mrta.auction.plan import Bid, RobotPlan
@@ -54,8 +55,11 @@ class Allocation:
         self.auctions = 0
         # a backend that bounds its robots' speed and gives single poses gets a range index
         # once the team is large enough for the KD-tree to beat a scan of every pose
-        bound = getattr(backend, "speed_bound", lambda: None)()
-        self.index = (RangeIndex(comm_range, bound) if comm_range is not None
+        # (re-read per auction: the kinematic bound grows as legs of smaller factors start)
+        speed_bound: Callable[[], float | None] = getattr(backend, "speed_bound", lambda: None)
+        bound = speed_bound()
+        self.index = (RangeIndex(comm_range, cast(Callable[[], float], speed_bound))
+                      if comm_range is not None
                       and bound is not None and hasattr(backend, "pose")
                       and strategy.cooperative and n_robots >= RANGE_INDEX_MIN_ROBOTS else None)
 

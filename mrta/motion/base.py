@@ -19,6 +19,7 @@ from mrta.motion.degradation import RobotSchedule
 
 if TYPE_CHECKING:  # pragma: no cover
     from mrta.config import RobotProfile
+    from mrta.factor_table import FactorTable
     from mrta.world import World
 
 
@@ -65,7 +66,8 @@ class WorldSpec:
     """Everything a backend needs to set up one episode.
 
     initial_poses: shape (n_robots, 3) as (x m, y m, yaw rad).
-    factor_table: shape (n_robots, n_tasks); executing task j takes robot i
+    factor_table: shape (n_robots, n_tasks), an array or a sparse
+        :class:`~mrta.factor_table.FactorTable`; executing task j takes robot i
         ``factor_table[i, j]`` times its nominal time (1.0 for good robots).
     arena_size: side of the square arena [0, size]^2 in m.
     schedules: per-robot factor changes over time (:mod:`mrta.motion.degradation`),
@@ -81,7 +83,7 @@ class WorldSpec:
     """
 
     initial_poses: np.ndarray
-    factor_table: np.ndarray
+    factor_table: np.ndarray | FactorTable
     arena_size: float
     motion: MotionParams
     faults: tuple[Fault, ...] = ()

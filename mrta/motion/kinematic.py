@@ -94,7 +94,7 @@ class KinematicBackend:
         self._schedules: dict[int, RobotSchedule] = {}
         self._ends: list[tuple[float, int, int]] = []  # heap of (leg end s, robot, leg number)
         self._busy = 0  # robots with a leg under way
-        self._speed_bound: float | None = None
+        self._low = math.inf  # smallest factor of any leg started this episode
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -105,7 +105,7 @@ class KinematicBackend:
         self._schedules = {s.robot: s for s in world.schedules}
         self._ends = []
         self._busy = 0
-        self._speed_bound = None
+        self._low = math.inf
         self._trace = ([[(0.0, r.x, r.y, r.yaw)] for r in self._robots] if self.trace_motion
                        else None)
 
@@ -139,6 +139,8 @@ class KinematicBackend:
         schedule = self._schedules.get(robot)
         if schedule is not None:
             f *= schedule.multiplier(self._world.clock_offset + t0)
+        if f < self._low:
+            self._low = f
         if self._world.world is not None:
             path = self._world.world.path(r.x, r.y, task.x, task.y)
             if len(path) > 1:
@@ -270,15 +272,16 @@ class KinematicBackend:
         return self._pose(self._robots[robot], self.time)
 
     def speed_bound(self) -> float | None:
-        """No robot moves faster than this (m/s): the nominal speed over the smallest
-        factor of the world; None with factor schedules (no bound is kept for them)."""
+        """No robot has moved faster than this (m/s) since the episode began: the nominal
+        speed over the smallest factor of any leg started so far (0.0 before the first
+        leg; a leg drives at speed / factor). Never decreases within an episode, so it
+        bounds every move since any earlier time. None with factor schedules (no bound is
+        kept for them)."""
         if self._schedules or self._world is None:
             return None
-        if self._speed_bound is None:
-            table = self._world.factor_table
-            low = float(np.min(table)) if table.size else 1.0
-            self._speed_bound = self._world.motion.speed / low if low > 0 else math.inf
-        return self._speed_bound
+        if self._low == math.inf:
+            return 0.0
+        return self._world.motion.speed / self._low if self._low > 0 else math.inf
 
     def pose_list(self) -> list[tuple[float, float, float]]:
         t = self.time

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from mrta.auction.auctioneer import robots_in_range
 from mrta.auction.range_index import RangeIndex
@@ -36,10 +37,12 @@ def test_moving_robots_same_bidders_as_a_full_scan() -> None:
     assert 1 < index.rebuilds < 400  # the tree is reused between rebuilds
 
 
-def test_episode_with_the_index_equals_the_scan() -> None:
-    """A team spread wider than the comm range: the index must change nothing."""
+@pytest.mark.parametrize("mu", [2.0, 0.4])
+def test_episode_with_the_index_equals_the_scan(mu: float) -> None:
+    """A team spread wider than the comm range: the index must change nothing (mu 0.4:
+    the "poor" robots are the fastest, so the speed bound grows when their legs start)."""
     cfg = replace(Config(), **{"team.n_robots": 40, "arena.size": 150.0, "tasks.per_robot": 6})
-    cell = Cell(2.0, 10)
+    cell = Cell(mu, 10)
     team = cell_team(cfg, cell)
     results = []
     for use_index in (True, False):
@@ -83,3 +86,16 @@ def test_learning_phase_builds_no_team_arrays_per_completion(monkeypatch) -> Non
     assert calls == {"team_view": 1, "total_cost": 0}  # once, for the final thetas
     last = {r: th for r, _, th in trace.rows}
     assert all(last[r] == bank.team_view()[r] for r in last)  # the trace saw the same thetas
+
+
+def test_kinematic_speed_bound_is_the_fastest_leg_so_far() -> None:
+    from mrta.motion.base import MotionParams, Task, WorldSpec
+
+    b = KinematicBackend()
+    table = np.array([[1.0, 1.0], [0.25, 0.5]])
+    b.reset(WorldSpec(np.array([[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]]), table, 50.0, MotionParams(2.0)))
+    assert b.speed_bound() == 0.0  # nobody moves before a leg starts
+    b.assign(0, Task(0, 0, 10.0, 0.0, 0.0, 0.0), 0)
+    assert b.speed_bound() == 2.0
+    b.assign(1, Task(1, 1, 5.0, 9.0, 0.0, 0.0), 0)
+    assert b.speed_bound() == 4.0  # robot 1 drives task 1 at 2 / 0.5 m/s
