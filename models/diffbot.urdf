@@ -6,7 +6,7 @@
   wheel_radius = 0.05 m above the ground when the robot stands on a plane.
 
   Dimensions (SI units):
-    chassis box        0.30 (x) x 0.22 (y) x 0.08 (z) m, 2.0 kg, centre at (0.02, 0, 0.03)
+    chassis box        0.30 (x) x 0.22 (y) x 0.08 (z) m, 2.0 kg, centre at (0.05, 0, 0.03)
                        relative to the axle; ground clearance 0.04 m
     wheels             radius 0.05 m, width 0.03 m, 0.2 kg each, at y = +/-0.13 m
                        ->  axle length (wheel separation) 0.26 m. Drawn as cylinders; the
@@ -16,20 +16,24 @@
                        points whose number and places change with the step, and on a
                        rolling wheel it keeps points from earlier steps ahead of and behind
                        the true contact: a random yaw torque and a wheel lock that a
-                       torque-limited motor cannot break, so weak or loaded robots stuck
-                       for seconds depending on dt.)
-    casters            two spheres, radius 0.025 m, 0.1 kg each, fixed at (+/-0.12, 0, -0.025);
-                       lateral / rolling / spinning friction 0 (slide freely, as a swivel
+                       torque-limited motor cannot break, so weak or loaded robots got
+                       stuck for seconds depending on dt.)
+    caster             one sphere in front, radius 0.025 m, 0.1 kg, fixed at (0.12, 0, -0.025);
+                       lateral / rolling / spinning friction 0 (slides freely, as a swivel
                        caster offers no resistance in any direction)
-    total mass         2.6 kg, centre of mass about 0.015 m ahead of the axle. Ahead, not
-                       behind: a differential drive whose centre of mass trails its axle is
-                       unstable in yaw when driving forward (a yaw rate grows with the
-                       forward speed, m d v omega), and a torque-limited robot whose wheels
-                       both saturate while accelerating has no torque left to stop it.
+    total mass         2.5 kg, centre of mass about 0.045 m ahead of the axle (the caster
+                       carries ~37 % of the weight). Ahead, not behind: a differential drive
+                       whose centre of mass trails its axle is unstable in yaw when driving
+                       forward (a yaw rate grows with the forward speed, m d v omega), and a
+                       torque-limited robot whose wheels both saturate while accelerating
+                       has no torque left to stop it. 0.045 m ahead at 0.08 m height, the
+                       robot would lift its caster (tip back) only above 5.5 m/s^2, more
+                       than its motors give (4 m/s^2). A second (rear) caster would cost
+                       ~25 % more per physics step (one more link and contact per robot).
 
   Wheel joints (continuous, axis +y):
     velocity limit     30 rad/s  (= 1.5 m/s at the rim: 1.5 x the default nominal 1 m/s)
-    effort limit       0.25 N m per wheel (5 N traction each; about 3.8 m/s^2 for the robot)
+    effort limit       0.25 N m per wheel (5 N traction each; about 4 m/s^2 for the robot)
 -->
 <robot name="diffbot">
   <material name="blue"><color rgba="0.2 0.35 0.8 1"/></material>
@@ -38,18 +42,18 @@
 
   <link name="base_link">
     <inertial>
-      <origin xyz="0.02 0 0.03" rpy="0 0 0"/>
+      <origin xyz="0.05 0 0.03" rpy="0 0 0"/>
       <mass value="2.0"/>
       <!-- solid box 0.30 x 0.22 x 0.08 m -->
       <inertia ixx="0.00913" ixy="0" ixz="0" iyy="0.01607" iyz="0" izz="0.02307"/>
     </inertial>
     <visual>
-      <origin xyz="0.02 0 0.03" rpy="0 0 0"/>
+      <origin xyz="0.05 0 0.03" rpy="0 0 0"/>
       <geometry><box size="0.30 0.22 0.08"/></geometry>
       <material name="blue"/>
     </visual>
     <collision>
-      <origin xyz="0.02 0 0.03" rpy="0 0 0"/>
+      <origin xyz="0.05 0 0.03" rpy="0 0 0"/>
       <geometry><box size="0.30 0.22 0.08"/></geometry>
     </collision>
   </link>
@@ -91,27 +95,6 @@
     <contact><lateral_friction value="1.0"/></contact>
   </link>
 
-  <link name="rear_caster">
-    <inertial>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <mass value="0.1"/>
-      <inertia ixx="0.000025" ixy="0" ixz="0" iyy="0.000025" iyz="0" izz="0.000025"/>
-    </inertial>
-    <visual>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.025"/></geometry>
-      <material name="grey"/>
-    </visual>
-    <collision>
-      <origin xyz="0 0 0" rpy="0 0 0"/>
-      <geometry><sphere radius="0.025"/></geometry>
-    </collision>
-    <contact>
-      <lateral_friction value="0"/>
-      <rolling_friction value="0"/>
-      <spinning_friction value="0"/>
-    </contact>
-  </link>
 
   <link name="front_caster">
     <inertial>
@@ -151,11 +134,6 @@
     <limit effort="0.25" velocity="30.0"/>
   </joint>
 
-  <joint name="rear_caster_joint" type="fixed">
-    <parent link="base_link"/>
-    <child link="rear_caster"/>
-    <origin xyz="-0.12 0 -0.025" rpy="0 0 0"/>
-  </joint>
   <joint name="front_caster_joint" type="fixed">
     <parent link="base_link"/>
     <child link="front_caster"/>
