@@ -20,9 +20,10 @@ from mrta.motion.base import Completion, Event, Failure, Task, WorldSpec, check_
 from mrta.motion.degradation import RobotSchedule
 
 
-@dataclass
+@dataclass(slots=True)
 class _Leg:
-    """The leg under way: phase boundaries in s, start pose, target and heading."""
+    """The leg under way: phase boundaries in s, start pose, heading, factor and the
+    straight leg's target (tx, ty) m (kept here so a pose needs no task lookup)."""
 
     t_start: float
     t_turn_end: float
@@ -33,9 +34,11 @@ class _Leg:
     yaw0: float
     bearing: float
     factor: float
+    tx: float = 0.0
+    ty: float = 0.0
 
 
-@dataclass
+@dataclass(slots=True)
 class _PathLeg(_Leg):
     """A leg through waypoints. ``times``: phase boundaries [start, turn 1 end, drive 1 end,
     turn 2 end, ...] (s, length 2 * n_segments + 1); ``points``: (n_segments + 1) (x, y) m
@@ -164,7 +167,7 @@ class KinematicBackend:
         t1 = t0 + f * turn
         t2 = t1 + f * dist / m.speed
         t3 = t2 + f * task.dwell
-        self._set_leg(robot, r, _Leg(t0, t1, t2, t3, r.x, r.y, r.yaw, bearing, f))
+        self._set_leg(robot, r, _Leg(t0, t1, t2, t3, r.x, r.y, r.yaw, bearing, f, task.x, task.y))
         if self._trace is not None:
             self._trace[robot] += [(t0, r.x, r.y, r.yaw), (t1, r.x, r.y, bearing),
                                    (t2, task.x, task.y, bearing), (t3, task.x, task.y, bearing)]
@@ -197,7 +200,7 @@ class KinematicBackend:
             x, y, yaw = wx, wy, bearing
         t_end = t + f * task.dwell
         return _PathLeg(t0, times[1], t, t_end, r.x, r.y, r.yaw, yaw, f,
-                        tuple(times), tuple(points), tuple(headings))
+                        times=tuple(times), points=tuple(points), headings=tuple(headings))
 
     # -- simulation -------------------------------------------------------------------
     def advance_to(self, t: float) -> list[Event]:
@@ -260,12 +263,11 @@ class KinematicBackend:
             span = leg.t_turn_end - leg.t_start
             s = (t - leg.t_start) / span if span > 0 else 1.0
             return leg.x0, leg.y0, leg.yaw0 + s * wrap_angle(leg.bearing - leg.yaw0)
-        task = r.queue[0]
         if t < leg.t_drive_end:
             span = leg.t_drive_end - leg.t_turn_end
             s = (t - leg.t_turn_end) / span if span > 0 else 1.0
-            return leg.x0 + s * (task.x - leg.x0), leg.y0 + s * (task.y - leg.y0), leg.bearing
-        return task.x, task.y, leg.bearing
+            return leg.x0 + s * (leg.tx - leg.x0), leg.y0 + s * (leg.ty - leg.y0), leg.bearing
+        return leg.tx, leg.ty, leg.bearing
 
     def pose(self, robot: int) -> tuple[float, float, float]:
         """Current (x m, y m, yaw rad) of one robot."""
