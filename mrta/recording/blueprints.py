@@ -4,7 +4,7 @@ Building a blueprint logs dozens of small entities (~2-8 ms, a large part of a r
 kinematic episode). The chunks of each layout are therefore built once per process and
 re-sent to every recording with the same layout (~0.6 ms). This uses the blueprint
 plumbing of the pinned rerun-sdk 0.41 (``bindings.new_blueprint`` / ``send_blueprint``);
-if that ever fails, the blueprint is sent the documented way. :func:`send_in_background`
+if that ever fails, the blueprint is sent the documented way. :func:`open_in_background`
 does it in a thread, so that it overlaps with the episode (rerun releases the GIL while
 it waits for its own threads); the recorder joins that thread before it closes the file.
 """
@@ -12,8 +12,11 @@ it waits for its own threads); the recorder joins that thread before it closes t
 from __future__ import annotations
 
 import logging
+import os
 import tempfile
 import threading
+from collections.abc import Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -71,10 +74,27 @@ def _send_logged(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
         log.exception("could not send the blueprint; the viewer will use its default layout")
 
 
-def send_in_background(rec: rr.RecordingStream, spec: L.LayoutSpec) -> threading.Thread:
-    """Start sending the layout of ``spec`` to ``rec`` in a thread; ``join()`` it before
-    the stream is flushed and closed, so that the blueprint is in the file."""
-    thread = threading.Thread(target=_send_logged, args=(rec, spec), name="mrta-blueprint",
-                              daemon=True)
-    thread.start()
-    return thread
+_WORKER: tuple[int, ThreadPoolExecutor] | None = None
+
+
+def _worker() -> ThreadPoolExecutor:
+    """The process's recording thread (re-created in a forked child, whose copy is dead)."""
+    global _WORKER
+    if _WORKER is None or _WORKER[0] != os.getpid():
+        _WORKER = (os.getpid(), ThreadPoolExecutor(1, thread_name_prefix="mrta-recording"))
+    return _WORKER[1]
+
+
+def open_in_background(rec: rr.RecordingStream, spec: L.LayoutSpec,
+                       sinks: Sequence[Any] = ()) -> Future[None]:
+    """In the process's recording thread: set ``sinks`` on ``rec`` (if given; rerun buffers
+    what is sent before) and send the layout of ``spec``. Both wait on rerun's own threads
+    (ms under load), which then overlaps with the episode; a thread pool, because starting
+    a thread waits for it too. Call ``result()`` before the stream is flushed and closed:
+    it re-raises a failure of ``set_sinks``."""
+    def job() -> None:
+        if sinks:
+            rec.set_sinks(*sinks)
+        _send_logged(rec, spec)
+
+    return _worker().submit(job)

@@ -31,7 +31,7 @@ from mrta.motion.base import Task
 from mrta.observers import AuctionRecord, CompletionRecord, EpisodeObserver, EpisodeStart
 from mrta.recording import layout as L
 from mrta.recording import series, writers
-from mrta.recording.blueprints import send_in_background
+from mrta.recording.blueprints import open_in_background
 from mrta.recording.buffer import Flush, RecordingBuffer
 from mrta.recording.writers import Box, Cylinder
 
@@ -54,6 +54,10 @@ def grpc_url(addr: str) -> str:
         raise MrtaError(f"--connect: expected HOST:PORT, PORT or rerun+http://HOST:PORT/proxy, "
                         f"got {addr!r}")
     return f"rerun+http://{host or '127.0.0.1'}:{port}/proxy"
+
+
+def _first_line(exc: BaseException) -> str:
+    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
 
 
 class RerunRecorder(EpisodeObserver):
@@ -125,6 +129,11 @@ class RerunRecorder(EpisodeObserver):
                 except OSError as exc:
                     raise MrtaError(f"{self.path.parent}: cannot create the recording folder "
                                     f"({exc.strerror})") from None
+                try:  # the file sink opens it in the recording thread: fail here instead
+                    self.path.open("wb").close()
+                except OSError as exc:
+                    raise MrtaError(f"{self.path}: cannot write the recording "
+                                    f"({exc.strerror})") from None
                 sinks.append(rr.FileSink(str(self.path)))
             if spawn is not None:
                 from mrta.recording.viewer import has_display
@@ -139,7 +148,9 @@ class RerunRecorder(EpisodeObserver):
                 sinks.append(rr.GrpcSink(connect))
             if not sinks:
                 raise MrtaError("recording: give a file, spawn or connect")
-            self.rec.set_sinks(*sinks)
+            if spawn is not None or connect is not None:  # live: fail here, not at the end
+                self.rec.set_sinks(*sinks)
+                sinks = []
         except MrtaError:
             self.rec.disconnect()
             raise
@@ -147,7 +158,7 @@ class RerunRecorder(EpisodeObserver):
             self.rec.disconnect()
             where = self.path if self.path is not None else "recording"
             raise MrtaError(f"{where}: cannot open the recording ({exc})") from None
-        self._layout = send_in_background(self.rec, spec)  # joined in close()
+        self._opened = open_in_background(self.rec, spec, sinks)  # awaited in close()
 
     # -- hooks (append only) ------------------------------------------------------------
     def on_start(self, start: EpisodeStart) -> None:
@@ -216,13 +227,18 @@ class RerunRecorder(EpisodeObserver):
         finally:
             if self._trace:
                 self.backend.trace_motion = False
-            self._layout.join()  # the blueprint is in the file before it is closed
+            where = self.path if self.path is not None else "recording"
             try:
-                self.rec.flush()
-            except Exception as exc:  # e.g. a viewer that never came up or went away
-                where = self.path if self.path is not None else "recording"
-                raise MrtaError(f"{where}: could not deliver the recording to the viewer "
-                                f"({str(exc).splitlines()[0] if str(exc) else exc})") from None
+                try:
+                    self._opened.result()  # file sink set and blueprint sent before closing
+                except Exception as exc:
+                    raise MrtaError(f"{where}: cannot open the recording ({_first_line(exc)})"
+                                    ) from None
+                try:
+                    self.rec.flush()
+                except Exception as exc:  # e.g. a viewer that never came up or went away
+                    raise MrtaError(f"{where}: could not deliver the recording to the viewer "
+                                    f"({_first_line(exc)})") from None
             finally:
                 self.rec.disconnect()
 

@@ -146,6 +146,21 @@ def test_bad_live_arguments(tmp_path, capsys):
     assert "--spawn: expected a port 1..65535" in capsys.readouterr().err
 
 
+def test_unwritable_recording_is_a_one_line_error(tmp_path, capsys):
+    """The file sink is set in the recording thread; a path that cannot be written still
+    fails up front with one line (exit 2), before the episode runs."""
+    cfg_path = tmp_path / "c.yaml"
+    cfg_path.write_text(SMALL, encoding="utf-8")
+    folder = tmp_path / "x.rrd"
+    folder.mkdir()
+    assert main(["episode", str(cfg_path), "--mu", "2", "--poor", "1", "--strategy", "naive",
+                 "--record", str(folder)]) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip().splitlines()
+    assert err[-1].startswith(f"mrta: error: {folder}: cannot write the recording")
+    assert "Traceback" not in cap.err and cap.out == ""
+
+
 def test_sweep_recording(tmp_path):
     cfg_path = tmp_path / "c.yaml"
     cfg_path.write_text(SMALL.replace("  n_poor: [1]\n", "  mus: [2.0]\n  n_poor: [1, 2]\n  runs: 3\n"
