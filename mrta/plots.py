@@ -240,6 +240,8 @@ def plot_scaling(doc: dict[str, Any], path: Path) -> Path:
     for ax in axes:
         ax.set_ylabel("CPU time per episode, s")
         ax.grid(alpha=0.3, which="both")
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo, hi * 6)  # head room: the legend sits above the curves
         ax.legend(fontsize=7, loc="upper left")
     fig.suptitle("Episode cost against problem size (one core)")
     fig.tight_layout()

@@ -5,7 +5,9 @@ starting at ``learning.initial_theta``; half the team poor with mu = 2) on one c
 rest of the config as given. Series:
   constant_density: kinematic, robots 10..1,000, 50 tasks each, the arena's area
     proportional to the team (the configured 6-robot arena's density) and the comm range
-    as configured, so each auction reaches about as many robots at every size;
+    as configured, so each auction reaches about as many robots at every size (from 200
+    robots the factor table exceeds ``mrta.scenario.EXACT_STREAM_MAX_ENTRIES``: its
+    per-task noise is the keyed, counter-based draw, see :func:`mrta.scenario._task_factors`);
   kinematic, robots 6..100, ``tasks.per_robot`` as configured (arena and comm range
     fixed, so bigger teams are denser);
   kinematic, 6 robots, tasks per robot 50..1000;
