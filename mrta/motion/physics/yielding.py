@@ -34,18 +34,13 @@ class Yielding:
     """ORCA for the ``bodies`` of one PyBullet client ``cid``.
 
     control_dt: s between control updates; radius: robot footprint radius, m (ORCA adds
-    ``margin`` m); obstacles: static obstacles ORCA keeps clear of; pass_right: rad by
-    which a crowded robot's preferred velocity is turned to its right (a traffic rule:
-    pass on the right). ORCA is reciprocal and deterministic: robots meeting in a
-    perfectly symmetric configuration (head-on, a four-way crossing) otherwise brake
-    symmetrically into a deadlock; RVO2's own examples perturb the preferred velocities
-    for the same reason.
+    ``margin`` m); obstacles: static obstacles ORCA keeps clear of.
     """
 
     def __init__(self, cid: int, bodies: Sequence[int], com_offset: tuple[float, float],
                  gains: ControllerGains, geom: DriveGeometry, control_dt: float,
                  radius: float, obstacles: Sequence[Obstacle] = (), margin: float = 0.05,
-                 period: float = 0.1, pass_right: float = 0.3) -> None:
+                 period: float = 0.1) -> None:
         self.cid = cid
         self.bodies = list(bodies)
         self.ox, self.oy = com_offset
@@ -60,7 +55,6 @@ class Yielding:
         self.engaged = [False] * len(self.bodies)  # per robot: ORCA drove it last update
         self.xy: list[tuple[float, float]] = []  # positions at the last update, m
         self.updates = 0  # ORCA steps taken (for benchmarks)
-        self._cos_bias, self._sin_bias = math.cos(pass_right), math.sin(pass_right)
 
     def apply(self, commands: dict[int, Command], targets: dict[int, tuple[float, float, float]]
               ) -> tuple[dict[int, Command], list[int]]:
@@ -109,8 +103,7 @@ class Yielding:
                 d = math.hypot(dx, dy)
                 frac = min(1.0, max(g.min_speed_fraction, d / g.slow_radius))
                 v = g.speed / f * frac / d if d > 1e-9 else 0.0
-                pref.append((v * (dx * self._cos_bias + dy * self._sin_bias),
-                             v * (dy * self._cos_bias - dx * self._sin_bias)))
+                pref.append((dx * v, dy * v))
             else:
                 pref.append((0.0, 0.0))
         new = self.orca.velocities(xy, vel, pref)
