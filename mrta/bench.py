@@ -5,6 +5,7 @@ Speed targets are checked here, never by timed asserts in tests.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import statistics
 import time
@@ -21,27 +22,47 @@ def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
                   cell: Cell = Cell(2.0, 3)) -> dict[str, float]:
     """Median and quartiles of wall ms per default episode on one core; real-time
     factors (simulated s per wall s, and per CPU s of this process: robust to a shared
-    machine)."""
+    machine). On physics also ``episode_physics_share``: the share of the episodes' wall
+    time spent inside ``stepSimulation`` (median over episodes), and
+    ``episode_physics_share_cpu``, the same as CPU time of the episode's thread."""
     team = cell_team(cfg, cell)
     learned = learning_phase(replace(cfg, backend="kinematic"), cell)
     backend = make_backend(cfg.backend, cfg)
-    times, cpus, sim = [], [], []
+    times, cpus, sim, share, share_cpu = [], [], [], [], []
     try:
         for k in range(episodes):
-            t0, c0 = time.perf_counter(), time.process_time()
-            res = evaluation_run(cfg, cell, team, learned, strategy, k, backend)
+            timer = _step_timer(cfg.backend)
+            t0, c0, tc0 = time.perf_counter(), time.process_time(), time.thread_time()
+            with timer:
+                res = evaluation_run(cfg, cell, team, learned, strategy, k, backend)
             times.append(time.perf_counter() - t0)
             cpus.append(time.process_time() - c0)
+            if cfg.backend == "physics":
+                share.append(timer.seconds / times[-1])
+                share_cpu.append(timer.cpu_seconds / max(time.thread_time() - tc0, 1e-12))
             sim.append(res.sim_time)
     finally:
         backend.close()
     q = statistics.quantiles(times, n=4) if len(times) > 1 else [times[0]] * 3
     med = statistics.median(times)
-    return {"ms_per_episode": 1e3 * med, "ms_per_episode_q1": 1e3 * q[0],
-            "ms_per_episode_q3": 1e3 * q[2], "episodes": episodes,
-            "sim_s_per_episode": statistics.median(sim),
-            "real_time_factor": statistics.median(s / t for s, t in zip(sim, times)),
-            "real_time_factor_cpu": statistics.median(s / c for s, c in zip(sim, cpus))}
+    out = {"ms_per_episode": 1e3 * med, "ms_per_episode_q1": 1e3 * q[0],
+           "ms_per_episode_q3": 1e3 * q[2], "episodes": episodes,
+           "sim_s_per_episode": statistics.median(sim),
+           "real_time_factor": statistics.median(s / t for s, t in zip(sim, times)),
+           "real_time_factor_cpu": statistics.median(s / c for s, c in zip(sim, cpus))}
+    if share:
+        out["episode_physics_share"] = statistics.median(share)
+        out["episode_physics_share_cpu"] = statistics.median(share_cpu)
+    return out
+
+
+def _step_timer(backend: str) -> Any:
+    """A :class:`~mrta.motion.physics.bench.StepTimer` on physics, else a no-op context."""
+    if backend != "physics":
+        return contextlib.nullcontext()
+    from mrta.motion.physics.bench import StepTimer
+
+    return StepTimer()
 
 
 def run_bench(cfg: Config, backend: str = "kinematic", episodes: int = 30, record: bool = False,

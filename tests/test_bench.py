@@ -22,7 +22,8 @@ def test_time_episodes_reports_median_quartiles_and_real_time_factor(monkeypatch
 
     monkeypatch.setattr(bench, "evaluation_run", fake_run)
     monkeypatch.setattr(bench, "time", SimpleNamespace(perf_counter=lambda: now[0],
-                                                       process_time=lambda: now[0]))
+                                                       process_time=lambda: now[0],
+                                                       thread_time=lambda: now[0]))
     cfg = replace(Config(), **{"team.n_robots": 3, "tasks.per_robot": 4,
                                "learning.learning_auctions": 20})
     d = bench.time_episodes(cfg, 5)
@@ -34,3 +35,14 @@ def test_time_episodes_reports_median_quartiles_and_real_time_factor(monkeypatch
     # sim / wall per episode: 25000, 25000, 50000, 33333, 250000 -> median 33333
     assert d["real_time_factor"] == pytest.approx(100_000.0 / 3)
     assert d["real_time_factor_cpu"] == pytest.approx(100_000.0 / 3)  # same fake clock
+    assert "episode_physics_share" not in d  # kinematic: no stepping to time
+
+
+def test_physics_episodes_report_the_share_of_time_inside_stepping() -> None:
+    """The episode-level share is measured on the episodes themselves (the realistic
+    world's own stepping, planner, ORCA, auctions), not on the stepping loop."""
+    cfg = replace(Config(), **{"team.n_robots": 3, "tasks.per_robot": 2,
+                               "learning.learning_auctions": 6, "backend": "physics"})
+    d = bench.time_episodes(cfg, 1)
+    assert 0.2 < d["episode_physics_share"] < 1.0
+    assert 0.2 < d["episode_physics_share_cpu"] <= 1.0

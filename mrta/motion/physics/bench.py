@@ -67,20 +67,23 @@ def bare_steps_per_s(backend: PhysicsBackend, world: WorldSpec, steps: int) -> t
     return steps / (time.process_time() - c0), steps / (time.perf_counter() - w0)
 
 
-class _StepTimer:
-    """Within ``with``: wall seconds spent inside ``pybullet.stepSimulation``."""
+class StepTimer:
+    """Within ``with``: seconds spent inside ``pybullet.stepSimulation``, as wall time
+    (``seconds``) and as CPU time of the calling thread (``cpu_seconds``)."""
 
     def __init__(self) -> None:
         self.seconds = 0.0
+        self.cpu_seconds = 0.0
 
-    def __enter__(self) -> _StepTimer:
+    def __enter__(self) -> StepTimer:
         self._orig = p.stepSimulation
-        clock, orig = time.perf_counter, self._orig
+        clock, cpu, orig = time.perf_counter, time.thread_time, self._orig
 
         def timed(*args: Any, **kwargs: Any) -> Any:
-            t0 = clock()
+            t0, c0 = clock(), cpu()
             out = orig(*args, **kwargs)
             self.seconds += clock() - t0
+            self.cpu_seconds += cpu() - c0
             return out
 
         p.stepSimulation = timed
@@ -126,7 +129,7 @@ def bench_physics(cfg: PhysicsConfig | Config, n_robots: int = 6, seconds: float
     try:
         for _ in range(repeats):
             _load(backend, world, lists)
-            timer = _StepTimer()
+            timer = StepTimer()
             c0, w0 = time.process_time(), time.perf_counter()
             with timer:
                 backend.advance_to(seconds)
