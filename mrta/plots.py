@@ -56,7 +56,9 @@ def plot_fig5(summary: dict[str, Any], path: Path, title: str = "") -> Path:
                      else f"mu = {mu:g}")
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("average global score (reward / cost s)")
-    axes[0][-1].legend(fontsize=8, loc="lower right")
+    lo, hi = axes[0][0].get_ylim()
+    axes[0][0].set_ylim(lo, hi * 1.25)  # head room: the legend sits above the bars
+    axes[0][-1].legend(fontsize=8, loc="upper right", ncol=2)
     fig.suptitle(title or f"Task performance ({summary.get('backend', '')}, "
                  f"{summary.get('runs_per_group', '?')} runs)")
     fig.tight_layout()
