@@ -58,16 +58,7 @@ def _crossing(avoidance: str):
         poses.append([6.0 + 4.0 * math.cos(a), 6.0 + 4.0 * math.sin(a), a + math.pi])
         tasks.append(Task(k, k, 6.0 - 4.0 * math.cos(a), 6.0 - 4.0 * math.sin(a), 1.0,
                           0.1 + 0.01 * k))
-    scenario = Scenario(np.array(poses), tuple(tasks), np.ones((4, 4)))
-    cfg = _cfg(avoidance, 4)
-    watch = _Watch()
-    backend = make_backend("physics", cfg)
-    try:
-        res = run_episode(cfg, scenario, Team(np.ones(4), ()), "no_cooperation", backend,
-                          observers=[watch])
-    finally:
-        backend.close()
-    return res, watch
+    return _watched_episode(_cfg(avoidance, 4), poses, tuple(tasks), "no_cooperation")
 
 
 def test_orca_keeps_chassis_apart_on_crossing_paths() -> None:
@@ -80,12 +71,14 @@ def test_orca_keeps_chassis_apart_on_crossing_paths() -> None:
     assert res_none.robot_failures >= 2 and {w for _, w, _ in watch_none.failures} == {"stall"}
 
 
-def _two_robot_episode(cfg, poses, tasks):
-    scenario = Scenario(np.array(poses), tasks, np.ones((2, len(tasks))))
+def _watched_episode(cfg, poses, tasks, strategy="naive"):
+    """One physics episode of an all-good team at ``poses`` with ``tasks``, watched."""
+    n = len(poses)
+    scenario = Scenario(np.array(poses), tasks, np.ones((n, len(tasks))))
     watch = _Watch()
     backend = make_backend("physics", cfg)
     try:
-        res = run_episode(cfg, scenario, Team(np.ones(2), ()), "naive", backend,
+        res = run_episode(cfg, scenario, Team(np.ones(n), ()), strategy, backend,
                           observers=[watch])
     finally:
         backend.close()
@@ -102,7 +95,7 @@ def test_deadlock_in_a_doorway_ends_in_stall_and_reauction() -> None:
         ObstacleShape(**w) for w in walls]})
     poses = [[2.0, 6.0, 0.0], [5.8, 6.0, 0.0]]
     tasks = (Task(0, 1, 6.0, 6.0, 60.0, 0.1), Task(1, 0, 10.0, 6.0, 1.0, 1.0))
-    res, watch = _two_robot_episode(cfg, poses, tasks)
+    res, watch = _watched_episode(cfg, poses, tasks)
     assert res.assignments[0] == 1  # robot 1 sits in the doorway (it won the first auction)
     assert watch.failures == [(0, "stall", (1,))]
     assert res.reauctions == 1 and res.assignments[1] == 1
@@ -116,7 +109,7 @@ def test_target_occupied_by_a_dwelling_robot_is_observed_from_beside_it() -> Non
     cfg = _cfg("orca", 2, stall=3.0)
     poses = [[2.0, 6.0, 0.0], [5.8, 6.0, 0.0]]
     tasks = (Task(0, 1, 6.0, 6.0, 60.0, 0.1), Task(1, 0, 6.0, 6.0, 1.0, 1.0))
-    res, watch = _two_robot_episode(cfg, poses, tasks)
+    res, watch = _watched_episode(cfg, poses, tasks)
     assert res.assignments == {0: 1, 1: 0}
     assert watch.failures == [] and res.tasks_completed == 2
     done = {c.task_id: c for c in res.completions}
