@@ -67,7 +67,8 @@ def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
         rec.send_blueprint(L.episode_blueprint(spec), make_active=True, make_default=True)
 
 
-def _send_logged(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
+def send_layout(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
+    """:func:`cached_blueprint`, logging a failure (the data is still worth writing)."""
     try:
         cached_blueprint(rec, spec)
     except Exception:  # pragma: no cover - a recording without layout still holds its data
@@ -95,6 +96,6 @@ def open_in_background(rec: rr.RecordingStream, spec: L.LayoutSpec,
     def job() -> None:
         if sinks:
             rec.set_sinks(*sinks)
-        _send_logged(rec, spec)
+        send_layout(rec, spec)
 
     return _worker().submit(job)

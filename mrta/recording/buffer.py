@@ -20,14 +20,18 @@ if TYPE_CHECKING:  # pragma: no cover
     from mrta.records import EpisodeResult
 
 
+#: grid (s) on which kinematic keyframes are sampled for the map
+TRACE_DT = 1.0
+
+
 @dataclass
 class RecordingBuffer:
     """The buffered episode of one recording.
 
     thetas0: (n,) each robot's theta at t = 0; trail_every: trail segments join every
     k-th pose sample. The lists are appended to by the recorder's hooks; ``sample_t`` (m,) s
-    and ``sample_p`` (m, n, 3) (x m, y m, yaw rad) are the pose samples the recorder
-    computed for the current write.
+    and ``sample_p`` (m, n, 3) (x m, y m, yaw rad) are the pose samples of the current
+    write (:meth:`take_samples`). Picklable: the recording writer process receives it.
     """
 
     name: str
@@ -51,8 +55,34 @@ class RecordingBuffer:
     failures: list[tuple[float, int, str, tuple[int, ...]]] = field(default_factory=list)
     theta: list[tuple[float, int, float]] = field(default_factory=list)
     queue: list[tuple[float, int, float]] = field(default_factory=list)
+    trace: list[np.ndarray] | None = None
+    """kinematic: the backend's exact motion keyframes, per robot (k, 4) as (t s, x m,
+    y m, yaw rad); None: the poses are the buffered samples ``pose_t`` / ``poses``"""
     sample_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     sample_p: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+
+    def take_samples(self) -> None:
+        """Set ``sample_t`` (m,) s and ``sample_p`` (m, n, 3) for a write: the keyframes of
+        ``trace`` sampled every ``TRACE_DT`` s up to ``last_time`` (and at it), else the
+        buffered pose samples."""
+        if self.trace is not None:
+            if not self.trace:
+                self.sample_t, self.sample_p = np.zeros(0), np.zeros((0, 0, 3))
+                return
+            end = self.last_time
+            grid = np.arange(0.0, end + 1e-9, TRACE_DT)
+            if len(grid) == 0 or grid[-1] < end:
+                grid = np.append(grid, end)
+            out = np.empty((len(grid), len(self.trace), 3))
+            for i, k in enumerate(self.trace):
+                out[:, i, 0] = np.interp(grid, k[:, 0], k[:, 1])
+                out[:, i, 1] = np.interp(grid, k[:, 0], k[:, 2])
+                out[:, i, 2] = np.interp(grid, k[:, 0], np.unwrap(k[:, 3]))
+            self.sample_t, self.sample_p = grid, out
+        elif self.poses:
+            self.sample_t, self.sample_p = np.asarray(self.pose_t), np.stack(self.poses)
+        else:
+            self.sample_t, self.sample_p = np.zeros(0), np.zeros((0, 0, 3))
 
     def pose_at(self, robot: int, t: float) -> tuple[float, float, float]:
         """Pose of ``robot`` at ``t`` s (the latest sample at or before t)."""

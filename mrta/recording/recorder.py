@@ -11,6 +11,11 @@ Poses: on the kinematic backend the recorder reads the backend's exact motion ke
 numpy, so the engine takes no pose samples at all; otherwise the engine samples every
 ``pose_sample_dt`` s. On physics the backend's ``speed_samples()`` (commanded, wheel and
 body forward speed, m/s) is read at every pose sample. Timeline ``sim_time`` (s).
+
+A file-only recorder (no ``spawn`` / ``connect``) opens no stream here: at the episode's
+end it hands the buffer to the recording writer process (:mod:`mrta.recording.writeproc`),
+which writes and finalises the file while this process goes on; ``close()`` waits for it
+unless ``close(wait=False)`` leaves it to :func:`mrta.recording.drain`.
 """
 
 from __future__ import annotations
@@ -30,9 +35,10 @@ from mrta.errors import MrtaError
 from mrta.motion.base import Task
 from mrta.observers import AuctionRecord, CompletionRecord, EpisodeObserver, EpisodeStart
 from mrta.recording import layout as L
-from mrta.recording import series, writers
+from mrta.recording import writeproc, writers
 from mrta.recording.blueprints import open_in_background
-from mrta.recording.buffer import Flush, RecordingBuffer
+from mrta.recording.buffer import TRACE_DT, Flush, RecordingBuffer
+from mrta.recording.filejob import FileJob, first_line, new_stream, write_parts
 from mrta.recording.writers import Box, Cylinder
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -40,8 +46,8 @@ if TYPE_CHECKING:  # pragma: no cover
 
 log = logging.getLogger(__name__)
 
-#: grid (s) on which kinematic keyframes are sampled for the map
-TRACE_DT = 1.0
+__all__ = ["TRACE_DT", "RerunRecorder", "grpc_url"]
+
 FLUSH_WALL_S = 1.0  # live streaming: flush about once per wall-clock second
 
 
@@ -56,10 +62,6 @@ def grpc_url(addr: str) -> str:
     return f"rerun+http://{host or '127.0.0.1'}:{port}/proxy"
 
 
-def _first_line(exc: BaseException) -> str:
-    return str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-
-
 class RerunRecorder(EpisodeObserver):
     """Record one episode with its own ``rr.RecordingStream``: to ``path`` (.rrd), and/or
     live to a spawned viewer (``spawn``: its port) or a running one (``connect``: address).
@@ -68,7 +70,9 @@ class RerunRecorder(EpisodeObserver):
     physics speeds). name: the recording's name in the viewer; settings: extra facts for
     the episode card (e.g. ``{"mu": 3, "run": 0}``); thetas0: each robot's theta at t = 0.
     ``recording_id`` defaults to a stable id derived from the application id, seed and
-    name, so equal inputs give equal files (log time is disabled). ``close()`` is idempotent.
+    name, so equal inputs give equal files (log time is disabled). ``writer``: write a
+    file-only recording in the recording writer process (default) or, False, here.
+    ``close()`` is idempotent.
     """
 
     def __init__(self, path: Path | None, cfg: Config, *, backend: Any = None,
@@ -76,7 +80,7 @@ class RerunRecorder(EpisodeObserver):
                  thetas0: Sequence[float] | None = None, spawn: int | None = None,
                  connect: str | None = None, obstacles: Sequence[Box | Cylinder] = (),
                  application_id: str = "mrta", pose_sample_dt: float = 0.5,
-                 recording_id: str | None = None) -> None:
+                 recording_id: str | None = None, writer: bool = True) -> None:
         self.path = Path(path) if path is not None else None
         self.cfg = cfg
         self.name = name or (self.path.stem if self.path else f"{cfg.name} episode")
@@ -105,35 +109,45 @@ class RerunRecorder(EpisodeObserver):
         if spawn is not None and not 1 <= spawn <= 65535:
             raise MrtaError(f"--spawn: expected a port 1..65535, got {spawn}")
         connect_url = grpc_url(connect) if connect is not None else None
-        # no wall-clock start time property: equal inputs give equal files
-        self.rec = rr.RecordingStream(application_id, recording_id=rid, send_properties=False)
-        self.rec.set_log_time_enabled(False)
-        self.rec.set_log_tick_enabled(False)
-        self._open_sinks(spawn, connect_url)
-        self.rec.send_recording_name(self.name)
+        n = cfg.team.n_robots
+        expected = (cfg.tasks.per_robot + 1) * cfg.tasks.interval
+        self.spec = L.LayoutSpec(n, float(cfg.arena.size), self._speeds, float(expected))
+        self._ids = (application_id, rid)
         self._closed = False
         self._final = False
+        #: file-only: written by the writer process (its ticket once handed over)
+        self.via_writer = writer and not self.live and self.path is not None
+        self._ticket: writeproc.Ticket | None = None
+        self.rec: rr.RecordingStream | None = None
+        if self.via_writer:
+            self._check_path()
+            writeproc.start()  # comes up while the episode runs
+        else:
+            self.rec = new_stream(application_id, rid, self.name)
+            self._open_sinks(spawn, connect_url)
         self._lo = -np.inf  # sim time (s) written up to (live flushes)
         self._last_flush = wall.monotonic()
         self.styled = False  # static styles and scene written (first flush)
 
+    def _check_path(self) -> None:
+        """Create the folder and the (empty) file now: a bad path fails before the episode."""
+        assert self.path is not None
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise MrtaError(f"{self.path.parent}: cannot create the recording folder "
+                            f"({exc.strerror})") from None
+        try:  # the file sink opens it in the recording thread: fail here instead
+            self.path.open("wb").close()
+        except OSError as exc:
+            raise MrtaError(f"{self.path}: cannot write the recording ({exc.strerror})") from None
+
     def _open_sinks(self, spawn: int | None, connect: str | None) -> None:
-        n = self.cfg.team.n_robots
-        expected = (self.cfg.tasks.per_robot + 1) * self.cfg.tasks.interval
-        spec = L.LayoutSpec(n, float(self.cfg.arena.size), self._speeds, float(expected))
+        assert self.rec is not None
         sinks: list[Any] = []
         try:
             if self.path is not None:
-                try:
-                    self.path.parent.mkdir(parents=True, exist_ok=True)
-                except OSError as exc:
-                    raise MrtaError(f"{self.path.parent}: cannot create the recording folder "
-                                    f"({exc.strerror})") from None
-                try:  # the file sink opens it in the recording thread: fail here instead
-                    self.path.open("wb").close()
-                except OSError as exc:
-                    raise MrtaError(f"{self.path}: cannot write the recording "
-                                    f"({exc.strerror})") from None
+                self._check_path()
                 sinks.append(rr.FileSink(str(self.path)))
             if spawn is not None:
                 from mrta.recording.viewer import has_display
@@ -158,7 +172,7 @@ class RerunRecorder(EpisodeObserver):
             self.rec.disconnect()
             where = self.path if self.path is not None else "recording"
             raise MrtaError(f"{where}: cannot open the recording ({exc})") from None
-        self._opened = open_in_background(self.rec, spec, sinks)  # awaited in close()
+        self._opened = open_in_background(self.rec, self.spec, sinks)  # awaited in close()
 
     # -- hooks (append only) ------------------------------------------------------------
     def on_start(self, start: EpisodeStart) -> None:
@@ -217,9 +231,16 @@ class RerunRecorder(EpisodeObserver):
         self.buf.last_time = max(self.buf.last_time, result.sim_time)
         self._write_final()
 
-    def close(self) -> None:
-        """Write whatever is buffered, then finalise the sinks (file footer). Idempotent."""
+    def close(self, wait: bool = True) -> None:
+        """Write whatever is buffered, then finalise the file (footer) and the sinks.
+
+        wait: return once the file is complete (MrtaError if it could not be written);
+        False: a file-only recording may still be written by the writer process, and
+        :func:`mrta.recording.drain` (or the end of the process) waits for it.
+        Idempotent; ``close()`` after ``close(wait=False)`` waits."""
         if self._closed:
+            if wait and self._ticket is not None:
+                self._finish()
             return
         self._closed = True
         try:
@@ -227,41 +248,48 @@ class RerunRecorder(EpisodeObserver):
         finally:
             if self._trace:
                 self.backend.trace_motion = False
-            where = self.path if self.path is not None else "recording"
+            if self.via_writer:
+                if self._ticket is not None:
+                    if wait:
+                        self._finish()
+                    else:
+                        writeproc.detach(self._ticket)
+            else:
+                self._close_stream()
+
+    def _finish(self) -> None:
+        ticket, self._ticket = self._ticket, None
+        if ticket is not None:
+            writeproc.finish(ticket)
+
+    def _close_stream(self) -> None:
+        assert self.rec is not None
+        where = self.path if self.path is not None else "recording"
+        try:
             try:
-                try:
-                    self._opened.result()  # file sink set and blueprint sent before closing
-                except Exception as exc:
-                    raise MrtaError(f"{where}: cannot open the recording ({_first_line(exc)})"
-                                    ) from None
-                try:
-                    self.rec.flush()
-                except Exception as exc:  # e.g. a viewer that never came up or went away
-                    raise MrtaError(f"{where}: could not deliver the recording to the viewer "
-                                    f"({_first_line(exc)})") from None
-            finally:
-                self.rec.disconnect()
+                self._opened.result()  # file sink set and blueprint sent before closing
+            except Exception as exc:
+                raise MrtaError(f"{where}: cannot open the recording ({first_line(exc)})"
+                                ) from None
+            try:
+                self.rec.flush()
+            except Exception as exc:  # e.g. a viewer that never came up or went away
+                raise MrtaError(f"{where}: could not deliver the recording to the viewer "
+                                f"({first_line(exc)})") from None
+        finally:
+            self.rec.disconnect()
 
     # -- poses --------------------------------------------------------------------------
     def pose_samples(self) -> tuple[np.ndarray, np.ndarray]:
-        """Sample times (m,) s and poses (m, n, 3) as (x m, y m, yaw rad)."""
+        """Sample times (m,) s and poses (m, n, 3) as (x m, y m, yaw rad) so far."""
+        self._take_trace()
+        self.buf.take_samples()
+        return self.buf.sample_t, self.buf.sample_p
+
+    def _take_trace(self) -> None:
+        """Kinematic: the backend's keyframes into the buffer (sampled by the writer)."""
         if self._trace:
-            keys = self.backend.motion_trace() or []
-            if not keys:
-                return np.zeros(0), np.zeros((0, 0, 3))
-            end = self.buf.last_time
-            grid = np.arange(0.0, end + 1e-9, TRACE_DT)
-            if len(grid) == 0 or grid[-1] < end:
-                grid = np.append(grid, end)
-            out = np.empty((len(grid), len(keys), 3))
-            for i, k in enumerate(keys):
-                out[:, i, 0] = np.interp(grid, k[:, 0], k[:, 1])
-                out[:, i, 1] = np.interp(grid, k[:, 0], k[:, 2])
-                out[:, i, 2] = np.interp(grid, k[:, 0], np.unwrap(k[:, 3]))
-            return grid, out
-        if not self.buf.poses:
-            return np.zeros(0), np.zeros((0, 0, 3))
-        return np.asarray(self.buf.pose_t), np.stack(self.buf.poses)
+            self.buf.trace = self.backend.motion_trace() or []
 
     # -- writing ------------------------------------------------------------------------
     def _maybe_flush(self, now: float) -> None:
@@ -275,19 +303,24 @@ class RerunRecorder(EpisodeObserver):
         self._final = True
         if self.buf.start is None:
             log.warning("%s: episode never started; the recording holds no data", self.name)
+            if not self.via_writer:
+                return
+        if self.via_writer:  # the writer process writes the whole file
+            assert self.path is not None
+            if self.buf.task_events:
+                self.buf.last_time = max(self.buf.last_time, self.buf.task_events[-1][0])
+            self._take_trace()
+            self._ticket = writeproc.submit(FileJob(str(self.path), *self._ids, self.spec,
+                                                    self.buf))
             return
         self._write(hi=np.inf)
 
     def _write(self, hi: float) -> None:
         b = self.buf
+        assert self.rec is not None
         if b.task_events:  # hooks arrive in time order; the last task event is the latest
             b.last_time = max(b.last_time, b.task_events[-1][0])
-        out = Flush(self.rec, self._lo, hi, self.styled)
-        self.buf.sample_t, self.buf.sample_p = self.pose_samples()
-        for part in series.PARTS[:1] + writers.PARTS + series.PARTS[1:]:  # card first
-            try:
-                part(self.buf, out)
-            except Exception:  # keep the other parts; the file must still be finalised
-                log.exception("%s: could not write %s", self.name, part.__name__)
+        self._take_trace()
+        write_parts(b, Flush(self.rec, self._lo, hi, self.styled))
         self.styled = True
         self._lo = hi
