@@ -36,7 +36,6 @@ if TYPE_CHECKING:  # pragma: no cover
 
 log = logging.getLogger(__name__)
 
-START_METHOD = "spawn"
 POLL_S = 0.2  # s between checks that the writer is alive while waiting
 STALL_S = 300.0  # s without any answer while files are pending: the writer is stuck
 PIPE_BYTES = 1 << 20  # job pipe buffer (Linux): a few episodes queue without blocking
@@ -57,7 +56,7 @@ class _Writer:
     """The parent's handle on one writer process (two one-way pipes: jobs, answers)."""
 
     def __init__(self) -> None:
-        ctx = mp.get_context(START_METHOD)
+        ctx = mp.get_context("spawn")  # not fork: rerun runs threads
         job_r, self._jobs = ctx.Pipe(duplex=False)
         self._answers, ans_w = ctx.Pipe(duplex=False)
         _grow_pipe(self._jobs)
