@@ -93,9 +93,11 @@ def _learned_for(cfg: Config, cell: Cell, learned_path: Path | None,
 def episode_json(cfg: Config, mu: float, n_poor: int, strategy: str, run: int = 0,
                  learned_path: Path | None = None, learn_backend: str | None = None,
                  record: Path | None = None, spawn: int | None = None,
-                 connect: str | None = None) -> dict[str, Any]:
+                 connect: str | None = None, wait_record: bool = True) -> dict[str, Any]:
     """One evaluation run of a cell as a JSON-ready dict (``mrta episode``); ``record``
-    saves a Rerun recording, ``spawn`` (a port) / ``connect`` (an address) stream it live."""
+    saves a Rerun recording, ``spawn`` (a port) / ``connect`` (an address) stream it live.
+    ``wait_record`` False: return before the writer process has finished the file (a
+    batch calls :func:`mrta.recording.drain` after the last one)."""
     if not 0 <= n_poor <= cfg.team.n_robots:
         raise MrtaError(f"--poor: expected 0..{cfg.team.n_robots} (team.n_robots), got {n_poor}")
     if mu <= 0:
@@ -103,22 +105,28 @@ def episode_json(cfg: Config, mu: float, n_poor: int, strategy: str, run: int = 
     if run < 0:
         raise MrtaError(f"--run: expected an integer >= 0, got {run}")
     cell = Cell(float(mu), int(n_poor))
+    if record is not None and spawn is None and connect is None:
+        from mrta.recording import writeproc
+
+        writeproc.start()  # the writer process starts while the robots learn
     team = cell_team(cfg, cell)
     learned = (_learned_for(cfg, cell, learned_path, learn_backend) if strategy == "policy_learner"
                else LearnedFactors.untrained(cell, team))
     observers: list[EpisodeObserver] = []
     backend = make_backend(cfg.backend, cfg)
+    recorder = None
     try:
         if record is not None or spawn is not None or connect is not None:
             from mrta.recording import episode_recorder
 
-            observers.append(episode_recorder(cfg, cell, strategy, run, backend, learned,
-                                              path=record, spawn=spawn, connect=connect))
+            recorder = episode_recorder(cfg, cell, strategy, run, backend, learned,
+                                        path=record, spawn=spawn, connect=connect)
+            observers.append(recorder)
         res = evaluation_run(cfg, cell, team, learned, strategy, run, backend, observers)
     finally:
         backend.close()
-        for o in observers:
-            o.close()
+        if recorder is not None:
+            recorder.close(wait=wait_record)
     doc = {"mu": mu, "n_poor": n_poor, "run": run, "seed": cfg.seed,
            "true_factors": [float(f) for f in team.true_factors], **res.summary()}
     if strategy == "policy_learner":

@@ -5,10 +5,12 @@ ends, hands the buffer (a picklable :class:`~mrta.recording.filejob.FileJob`) to
 persistent writer process, which opens the stream and file sink, sends the blueprint,
 runs the writer parts and finalises the file (:func:`~mrta.recording.filejob.write_file`)
 while the parent process runs the next episode: on two cores the encoding runs in
-parallel with the simulation. The process is started lazily with the ``spawn`` method
-(rerun runs its own threads: a forked copy of them would be dead), once per parent
-process (a forked child starts its own), ignores Ctrl-C (the parent finalises its files
-then) and is shut down at exit after every outstanding file is complete.
+parallel with the simulation. The process is a fresh interpreter started lazily (not a
+fork: rerun runs its own threads, a forked copy of them would be dead; not
+multiprocessing's spawn either, which re-runs the parent's main script), once per parent
+process (a forked child starts its own), in its own session (Ctrl-C in the terminal
+reaches only the parent, which then finalises its files), and is shut down at exit after
+every outstanding file is complete; it also ends when the parent dies (end of its pipe).
 
 :func:`submit` returns a :class:`Ticket`; :func:`finish` waits for it (the file is
 complete when it returns) and :func:`detach` leaves it to :func:`drain`, which waits for
@@ -20,13 +22,15 @@ from __future__ import annotations
 
 import atexit
 import logging
-import multiprocessing as mp
 import os
 import pickle
+import subprocess
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from mrta.errors import MrtaError
@@ -39,6 +43,7 @@ log = logging.getLogger(__name__)
 POLL_S = 0.2  # s between checks that the writer is alive while waiting
 STALL_S = 300.0  # s without any answer while files are pending: the writer is stuck
 PIPE_BYTES = 1 << 20  # job pipe buffer (Linux): a few episodes queue without blocking
+GC_EVERY = 16  # files between two garbage collections in the writer
 _READY = -1  # job id of the writer's "started" message
 
 
@@ -56,9 +61,10 @@ class _Writer:
     """The parent's handle on one writer process (two one-way pipes: jobs, answers)."""
 
     def __init__(self) -> None:
-        ctx = mp.get_context("spawn")  # not fork: rerun runs threads
-        job_r, self._jobs = ctx.Pipe(duplex=False)
-        self._answers, ans_w = ctx.Pipe(duplex=False)
+        job_r, job_w = os.pipe()
+        ans_r, ans_w = os.pipe()
+        self._jobs = Connection(job_w, readable=False)
+        self._answers = Connection(ans_r, writable=False)
         _grow_pipe(self._jobs)
         self.parent_pid = os.getpid()
         self.lock = threading.RLock()
@@ -68,12 +74,23 @@ class _Writer:
         self.cpu_s = 0.0  # the writer's CPU time (s) at its latest answer
         self.ready_s: float | None = None  # s from start to the writer's first message
         self.dead: str | None = None
-        self.proc = ctx.Process(target=serve, args=(job_r, ans_w), name="mrta-recording-writer",
-                                daemon=True)
+        # a fresh interpreter (not fork: rerun runs threads), and not multiprocessing's
+        # spawn, which re-runs the parent's main script
+        root = str(Path(__file__).resolve().parents[2])
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+            [root, *filter(None, [os.environ.get("PYTHONPATH")])])}
         self.started = time.perf_counter()
-        self.proc.start()
-        job_r.close()
-        ans_w.close()
+        try:
+            self.proc = subprocess.Popen(
+                [sys.executable, "-c", f"from mrta.recording.writeproc import serve; "
+                 f"serve({job_r}, {ans_w})"], pass_fds=(job_r, ans_w), env=env,
+                stdin=subprocess.DEVNULL, start_new_session=True)
+        except OSError as exc:
+            raise MrtaError(f"recording writer: cannot start {sys.executable} "
+                            f"({exc.strerror})") from None
+        finally:
+            os.close(job_r)
+            os.close(ans_w)
 
     # -- answers ------------------------------------------------------------------------
     def _pump(self, timeout: float) -> bool:
@@ -100,8 +117,10 @@ class _Writer:
     def _fail(self, why: str) -> None:
         """Mark the writer dead: every pending file fails with ``why``."""
         if self.dead is None:
-            self.proc.join(1.0)
-            code = self.proc.exitcode
+            try:
+                code = self.proc.wait(1.0)
+            except subprocess.TimeoutExpired:
+                code = None
             self.dead = why + (f" (exit code {code})" if code is not None else "")
             log.debug("recording writer: %s", self.dead)
         for jid, path in self.pending.items():
@@ -120,7 +139,7 @@ class _Writer:
             while any(j not in self.acks for j in jids):
                 if self._pump(POLL_S):
                     last = time.monotonic()
-                elif not self.proc.is_alive():
+                elif self.proc.poll() is not None:
                     self._pump(0)  # answers sent just before it ended
                     self._fail("the recording writer process died")
                 elif time.monotonic() - last > stall:
@@ -132,7 +151,7 @@ class _Writer:
         with self.lock:
             t_end = time.monotonic() + timeout
             while self.ready_s is None and self.dead is None:
-                if not self._pump(POLL_S) and not self.proc.is_alive():
+                if not self._pump(POLL_S) and self.proc.poll() is not None:
                     self._fail("the recording writer process died at start")
                 if time.monotonic() > t_end:
                     raise MrtaError(f"recording writer: not started after {timeout:.0f} s")
@@ -164,10 +183,11 @@ class _Writer:
                 self._jobs.close()
             except OSError:  # pragma: no cover
                 pass
-            self.proc.join(timeout)
-            if self.proc.is_alive():  # pragma: no cover - stuck
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:  # pragma: no cover - stuck
                 self.proc.kill()
-                self.proc.join(1.0)
+                self.proc.wait(1.0)
 
 
 @dataclass(frozen=True)
@@ -300,13 +320,13 @@ def _at_exit() -> None:
 
 
 # -- the writer process ------------------------------------------------------------------
-def serve(jobs: Connection, answers: Connection) -> None:
+def serve(job_fd: int, answer_fd: int) -> None:
     """Writer process main loop: write each job's file, answer (id, error, failed
-    parts, process CPU s); ends when the job pipe closes."""
+    parts, process CPU s); ends when the job pipe closes (also when the parent dies)."""
     import gc
     import signal
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C: the parent finalises its files
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent finalises its files on Ctrl-C
     logging.basicConfig(level=logging.WARNING, format="mrta recording writer: %(levelname)s "
                         "%(name)s: %(message)s")
     # what a job unpickles, imported before the first job
@@ -314,8 +334,15 @@ def serve(jobs: Connection, answers: Connection) -> None:
     import mrta.world.obstacles  # noqa: F401
     from mrta.recording import filejob
 
-    gc.freeze()  # the modules' objects: not scanned again by every collection
+    jobs = Connection(job_fd, writable=False)
+    answers = Connection(answer_fd, readable=False)
+    # the modules' objects are never scanned again, and no collection runs during a file
+    # (a recording makes no reference cycles worth it: ~15 % of the writer's CPU time);
+    # one collection every GC_EVERY files frees whatever cycles there were
+    gc.freeze()
+    gc.disable()
     answers.send((_READY, None, [], time.process_time()))
+    done = 0
     while True:
         try:
             msg = jobs.recv_bytes()
@@ -339,3 +366,6 @@ def serve(jobs: Connection, answers: Connection) -> None:
             answers.send((jid, error, warnings, time.process_time()))
         except (BrokenPipeError, OSError):  # the parent is gone
             break
+        done += 1
+        if done % GC_EVERY == 0:
+            gc.collect()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import sys
 from collections import defaultdict
@@ -77,3 +78,25 @@ def read_rrd(path: Path, blueprint: bool = False) -> dict[str, dict[str, Any]]:
         out[path_] = {"rows": len(rows), "static": e["static"], "columns": cols,
                       "time": cols.get("sim_time", []), "static_columns": e.get("static_cols", {})}
     return out
+
+
+_IDS = re.compile(r"[0-9a-f]{8}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{4}-[0-9a-f]{12}"
+                  r"|\[(?:\d{1,3}, ){15}\d{1,3}\]")  # uuids, as text or 16 bytes
+
+
+def blueprint_rows(path: Path) -> list[str]:
+    """Every row of the blueprint store as text (entity path and non-empty components),
+    sorted, with the random view / container ids and the log time left out: equal for
+    two files with the same layout written by different processes."""
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(path)
+    rows = []
+    for chunk in reader.stream(store=reader.blueprints()[0]).to_chunks():
+        batch = chunk.to_record_batch()
+        cols = {n: c.to_pylist() for n, c in zip(batch.schema.names, batch.columns, strict=True)
+                if n not in ("rerun.controls.RowId", "log_time")}
+        for vals in zip(*cols.values()):
+            row = {k: v for k, v in zip(cols, vals) if v is not None}
+            rows.append(_IDS.sub("*", f"{chunk.entity_path} {sorted(row.items())!r}"))
+    return sorted(rows)

@@ -65,30 +65,47 @@ def test_cli_episode_record(tmp_path, capsys):
     assert data["/metrics/theta"]["columns"]["Scalars:scalars"][-1] == pytest.approx(doc["thetas"])
 
 
-def test_record_overhead_measures_recorded_against_plain_episodes(cfg, monkeypatch):
-    """A fake clock: plain episodes take 10 ms, recorded ones 13 ms -> overhead 0.3; the
-    recorded episodes are the ones handed a RerunRecorder."""
+def test_record_overhead_blocks_drain_and_cpu(cfg, monkeypatch):
+    """A fake clock: plain episodes take 10 ms, recorded ones 13 ms and the drain after a
+    recorded block 6 ms (inside the timed block: 15 ms per episode, overhead 0.5); the
+    writer reports 9 ms of CPU per file: CPU overhead (15 + 9) / 10 - 1 = 1.4. Blocks of
+    the same 3 runs alternate, plain first; only the recorded ones get a RerunRecorder."""
     from types import SimpleNamespace
 
     import mrta.recording.bench as rbench
     from mrta.recording.recorder import RerunRecorder
 
     now = [0.0]
+    writer = [0.0]
     seen: list[tuple[int, bool]] = []
 
     def fake_run(cfg_, cell, team, learned, strategy, k, backend, observers=()):
         recorded = any(isinstance(o, RerunRecorder) for o in observers)
         seen.append((k, recorded))
         now[0] += 0.013 if recorded else 0.010
+        writer[0] += 0.009 if recorded else 0.0
 
+    real_drain = rbench.drain
+
+    def fake_drain():
+        real_drain()
+        now[0] += 0.006
+
+    clock = SimpleNamespace(perf_counter=lambda: now[0], process_time=lambda: now[0])
     monkeypatch.setattr(rbench, "evaluation_run", fake_run)
-    monkeypatch.setattr(rbench, "time", SimpleNamespace(perf_counter=lambda: now[0]))
+    monkeypatch.setattr(rbench, "time", clock)
+    monkeypatch.setattr(rbench, "drain", fake_drain)
+    monkeypatch.setattr(rbench, "writer_cpu_s", lambda: writer[0])
     small = replace(cfg, **{"team.n_robots": 3, "tasks.per_robot": 5, "learning.learning_auctions": 30})
-    d = rbench.record_overhead(small, episodes=3)
+    d = rbench.record_overhead(small, episodes=3, blocks=2)
     assert d["ms_per_episode_unrecorded"] == pytest.approx(10.0)
-    assert d["ms_per_episode_recorded"] == pytest.approx(13.0)
-    assert d["record_overhead"] == pytest.approx(0.3)
-    assert seen == [(0, False), (0, True), (1, False), (1, True), (2, False), (2, True)]
+    assert d["ms_per_episode_recorded"] == pytest.approx(15.0)
+    assert d["record_overhead"] == pytest.approx(0.5)
+    assert d["writer_cpu_ms_per_episode"] == pytest.approx(9.0)
+    assert d["record_overhead_cpu"] == pytest.approx(1.4)
+    assert d["writer_start_s"] > 0 and d["record_overhead_blocks"] == 2
+    block = [(0, False), (1, False), (2, False), (0, True), (1, True), (2, True)]
+    assert seen == block * 2
 
 
 def test_record_runs(cfg, tmp_path):

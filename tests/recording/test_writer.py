@@ -1,0 +1,157 @@
+"""The recording writer process: same content as writing in-process, close(wait=False) and
+drain(), failures as one-line MrtaErrors (never a hang), nothing left behind at exit."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+from recording_helpers import CELL, blueprint_rows, read_rrd, rerun_cli
+
+from mrta.errors import MrtaError
+from mrta.experiment.protocol import evaluation_run
+from mrta.motion import make_backend
+from mrta.recording import drain, episode_recorder, writeproc
+from mrta.recording import layout as L
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def record(cfg, team, learned, path, run=0, writer=True, wait=True):
+    """Evaluation run ``run`` recorded to ``path``; the recorder (closed)."""
+    backend = make_backend(cfg.backend, cfg)
+    rec = episode_recorder(cfg, CELL, "policy_learner", run, backend, learned, path=path,
+                           writer=writer)
+    try:
+        evaluation_run(cfg, CELL, team, learned, "policy_learner", run, backend, [rec])
+    finally:
+        backend.close()
+        rec.close(wait=wait)
+    return rec
+
+
+def test_writer_process_writes_what_the_process_itself_writes(cfg, team, learned, tmp_path):
+    """Same episode, in-process (the live path's code) and through the writer process:
+    equal content (every entity's rows, the blueprint, rerun's own comparison); the bytes
+    differ only by rerun's random row / chunk ids (two in-process files differ too)."""
+    here, there = tmp_path / "here.rrd", tmp_path / "there.rrd"
+    a = record(cfg, team, learned, here, writer=False)
+    b = record(cfg, team, learned, there, writer=True)
+    assert not a.via_writer and b.via_writer
+    da, db = read_rrd(here), read_rrd(there)
+    assert set(da) == set(db) and L.ROBOTS in db and L.EVENTS in db
+    for k in da:
+        assert da[k]["columns"] == db[k]["columns"], k
+        assert da[k]["static_columns"] == db[k]["static_columns"], k
+    assert blueprint_rows(here) == blueprint_rows(there)
+    cmp = subprocess.run([rerun_cli(), "rrd", "compare", "--unordered", str(here), str(there)],
+                         capture_output=True, text=True, timeout=60)
+    assert cmp.returncode == 0, cmp.stderr[-2000:]
+
+
+def test_close_without_waiting_then_drain(cfg, team, learned, tmp_path):
+    paths = [tmp_path / f"run{k}.rrd" for k in range(3)]
+    for k, p in enumerate(paths):
+        record(cfg, team, learned, p, run=k, wait=False)
+    assert drain() == 3
+    assert drain() == 0  # nothing left
+    names = set()
+    for p in paths:
+        data = read_rrd(p)
+        assert data[L.ROBOTS]["rows"] > 0 and data[L.EVENTS]["rows"] > 0
+        assert data[L.EVENTS]["columns"]["TextLog:text"][-1][0].startswith("episode end")
+        names.add(data["/__properties"]["static_columns"]["RecordingInfo:name"][0][0])
+    assert names == {f"policy_learner mu=2 poor=3 run {k} kinematic" for k in range(3)}
+
+
+def test_unwritable_file_after_construction_is_a_one_line_error(cfg, team, learned, tmp_path):
+    path = tmp_path / "gone.rrd"
+    backend = make_backend(cfg.backend, cfg)
+    rec = episode_recorder(cfg, CELL, "policy_learner", 0, backend, learned, path=path)
+    path.unlink()
+    path.mkdir()  # the writer cannot open it any more
+    try:
+        evaluation_run(cfg, CELL, team, learned, "policy_learner", 0, backend, [rec])
+    finally:
+        backend.close()
+    with pytest.raises(MrtaError) as exc:
+        rec.close()
+    msg = str(exc.value)
+    assert msg.startswith(f"{path}: cannot write the recording (") and "\n" not in msg
+    rec.close()  # idempotent: reported once
+    # the same failure detached: drain() reports it
+    path2 = tmp_path / "gone2.rrd"
+    rec2 = episode_recorder(cfg, CELL, "policy_learner", 0, backend, learned, path=path2)
+    path2.unlink()
+    path2.mkdir()
+    rec2.close(wait=False)
+    with pytest.raises(MrtaError, match="gone2.rrd: cannot write the recording"):
+        drain()
+
+
+def test_killed_writer_is_an_error_and_the_next_one_starts(cfg, team, learned, tmp_path):
+    writeproc.ready()
+    pid = writeproc.writer_pid()
+    assert pid is not None
+    os.kill(pid, signal.SIGINT)  # Ctrl-C in the terminal: ignored, the parent finalises
+    record(cfg, team, learned, tmp_path / "after_sigint.rrd")
+    assert writeproc.writer_pid() == pid
+    backend = make_backend(cfg.backend, cfg)
+    rec = episode_recorder(cfg, CELL, "policy_learner", 0, backend, learned,
+                           path=tmp_path / "killed.rrd")
+    os.kill(pid, signal.SIGKILL)
+    t0 = time.monotonic()
+    try:
+        evaluation_run(cfg, CELL, team, learned, "policy_learner", 0, backend, [rec])
+    finally:
+        backend.close()
+    with pytest.raises(MrtaError) as exc:
+        rec.close()
+    assert time.monotonic() - t0 < 30
+    msg = str(exc.value)
+    assert msg.startswith(f"{tmp_path / 'killed.rrd'}: the recording writer process died")
+    assert "\n" not in msg
+    record(cfg, team, learned, tmp_path / "next.rrd")  # a new writer
+    assert writeproc.writer_pid() not in (None, pid)
+    assert read_rrd(tmp_path / "next.rrd")[L.ROBOTS]["rows"] > 0
+
+
+def test_exit_completes_detached_files_and_stops_the_writer(tmp_path):
+    """A process that records with close(wait=False) and exits without drain(): its
+    files are complete when it has ended, and its writer process is gone."""
+    script = textwrap.dedent(f"""
+        from pathlib import Path
+        from mrta.config import Config
+        from mrta.experiment.protocol import Cell, LearnedFactors, cell_team, evaluation_run
+        from mrta.motion import make_backend
+        from mrta.recording import episode_recorder, writeproc
+        cfg = Config()
+        cell = Cell(2.0, 3)
+        team = cell_team(cfg, cell)
+        learned = LearnedFactors.untrained(cell, team)
+        backend = make_backend(cfg.backend, cfg)
+        for k in range(2):
+            rec = episode_recorder(cfg, cell, "naive", k, backend, learned,
+                                   path=Path({str(tmp_path)!r}) / f"exit{{k}}.rrd")
+            try:
+                evaluation_run(cfg, cell, team, learned, "naive", k, backend, [rec])
+            finally:
+                rec.close(wait=False)
+        print(writeproc.writer_pid(), flush=True)
+    """)
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=120, env=env, cwd=tmp_path)
+    assert out.returncode == 0, out.stderr[-2000:]
+    pid = int(out.stdout.split()[-1])
+    with pytest.raises(ProcessLookupError):
+        os.kill(pid, 0)
+    for k in range(2):
+        data = read_rrd(tmp_path / f"exit{k}.rrd")
+        assert data[L.EVENTS]["columns"]["TextLog:text"][-1][0].startswith("episode end")
