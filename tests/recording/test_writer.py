@@ -111,8 +111,18 @@ def test_killed_writer_is_an_error_and_the_next_one_starts(cfg, team, learned, t
         evaluation_run(cfg, CELL, team, learned, "policy_learner", 0, backend, [rec])
     finally:
         backend.close()
-    with pytest.raises(MrtaError) as exc:
-        rec.close()
+
+    def hang(*_):
+        raise AssertionError("close() hangs on a dead writer")
+
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(60)
+    try:
+        with pytest.raises(MrtaError) as exc:
+            rec.close()
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
     assert time.monotonic() - t0 < 30
     msg = str(exc.value)
     assert msg.startswith(f"{tmp_path / 'killed.rrd'}: the recording writer process died")
