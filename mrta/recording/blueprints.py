@@ -2,8 +2,7 @@
 
 Building a blueprint logs dozens of small entities (~2-8 ms, a large part of a recorded
 kinematic episode). The chunks of each layout are therefore built once per process and
-re-sent, through one blueprint stream per process, to every recording with the same
-layout. This uses the blueprint
+re-sent to every recording with the same layout (~0.6 ms). This uses the blueprint
 plumbing of the pinned rerun-sdk 0.41 (``bindings.new_blueprint`` / ``send_blueprint``);
 if that ever fails, the blueprint is sent the documented way. :func:`open_in_background`
 does it in a thread, so that it overlaps with the episode (rerun releases the GIL while
@@ -32,6 +31,11 @@ _CHUNKS: dict[tuple[str, L.LayoutSpec], list[Any]] = {}
 _LOCK = threading.Lock()
 
 
+def _chunks(application_id: str, spec: L.LayoutSpec) -> list[Any]:
+    with _LOCK:
+        return _built(application_id, spec)
+
+
 def _built(application_id: str, spec: L.LayoutSpec) -> list[Any]:
     key = (application_id, spec)
     if key not in _CHUNKS:
@@ -48,38 +52,27 @@ def _built(application_id: str, spec: L.LayoutSpec) -> list[Any]:
     return _CHUNKS[key]
 
 
-_STREAMS: dict[tuple[int, str], tuple[rr.RecordingStream, Any]] = {}
-
-
-def _blueprint_stream(app: str) -> tuple[rr.RecordingStream, Any]:
-    """This process's blueprint stream of ``app`` and its memory storage (created once:
-    a new stream and memory sink per recording cost ~1 ms of rerun's threads)."""
-    key = (os.getpid(), app)  # a forked child's copy of rerun's threads is dead
-    if key not in _STREAMS:
+def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
+    """Send the layout of ``spec`` as the default (and active) blueprint of ``rec``."""
+    app = rr.get_application_id(recording=rec) or "mrta"
+    try:
         stream = rr.RecordingStream._from_native(bindings.new_blueprint(
             application_id=app, make_default=False, make_thread_default=False,
             default_enabled=True))
-        _STREAMS[key] = (stream, stream.memory_recording().storage)
-    return _STREAMS[key]
-
-
-def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
-    """Send the layout of ``spec`` as the default (and active) blueprint of ``rec``: the
-    cached chunks through the process's blueprint stream, whose storage ``send_blueprint``
-    empties into ``rec``."""
-    app = rr.get_application_id(recording=rec) or "mrta"
-    try:
-        with _LOCK:
-            stream, storage = _blueprint_stream(app)
-            stream.send_chunks(_built(app, spec))
-            bindings.send_blueprint(storage, True, True, recording=rec.to_native())
+        stream.send_chunks(_chunks(app, spec))
+        bindings.send_blueprint(stream.memory_recording().storage, True, True,
+                                recording=rec.to_native())
     except Exception:  # pragma: no cover - only if the SDK internals change
         log.debug("cached blueprint failed; sending it the slow way", exc_info=True)
         rec.send_blueprint(L.episode_blueprint(spec), make_active=True, make_default=True)
 
 
 def send_layout(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
-    """:func:`cached_blueprint`, logging a failure (the data is still worth writing)."""
+    """:func:`cached_blueprint`, logging a failure (the data is still worth writing).
+
+    A new blueprint stream per recording: a stream kept for several recordings sends its
+    store's creation message with the first one only, and a viewer receiving a later one
+    live gets no layout (seen in the ``--spawn`` test)."""
     try:
         cached_blueprint(rec, spec)
     except Exception:  # pragma: no cover - a recording without layout still holds its data
