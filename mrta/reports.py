@@ -108,7 +108,8 @@ def episode_json(cfg: Config, mu: float, n_poor: int, strategy: str, run: int = 
     if record is not None and spawn is None and connect is None:
         from mrta.recording import writeproc
 
-        writeproc.start()  # the writer process starts while the robots learn
+        if writeproc.cores() > 1:
+            writeproc.start()  # the writer process starts while the robots learn
     team = cell_team(cfg, cell)
     learned = (_learned_for(cfg, cell, learned_path, learn_backend) if strategy == "policy_learner"
                else LearnedFactors.untrained(cell, team))

@@ -71,7 +71,8 @@ class RerunRecorder(EpisodeObserver):
     the episode card (e.g. ``{"mu": 3, "run": 0}``); thetas0: each robot's theta at t = 0.
     ``recording_id`` defaults to a stable id derived from the application id, seed and
     name, so equal inputs give equal files (log time is disabled). ``writer``: write a
-    file-only recording in the recording writer process (default) or, False, here.
+    file-only recording in the recording writer process (default; with one usable core it
+    is written here, as the writer would only add its hand-over) or, False, here.
     ``close()`` is idempotent.
     """
 
@@ -116,7 +117,8 @@ class RerunRecorder(EpisodeObserver):
         self._closed = False
         self._final = False
         #: file-only: written by the writer process (its ticket once handed over)
-        self.via_writer = writer and not self.live and self.path is not None
+        self.via_writer = (writer and not self.live and self.path is not None
+                           and writeproc.cores() > 1)
         self._ticket: writeproc.Ticket | None = None
         self.rec: rr.RecordingStream | None = None
         if self.via_writer:

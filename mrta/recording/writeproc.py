@@ -232,6 +232,14 @@ def _current(start: bool = True) -> _Writer | None:
         return _WRITER
 
 
+def cores() -> int:
+    """CPU cores this process may run on (the writer helps only with a second one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
+
+
 def start() -> None:
     """Start the writer process if none is running (returns at once)."""
     _current()

@@ -55,6 +55,13 @@ def test_writer_process_writes_what_the_process_itself_writes(cfg, team, learned
     assert cmp.returncode == 0, cmp.stderr[-2000:]
 
 
+def test_one_core_writes_in_process(cfg, team, learned, tmp_path, monkeypatch):
+    monkeypatch.setattr(writeproc, "cores", lambda: 1)
+    rec = record(cfg, team, learned, tmp_path / "one.rrd", wait=False)
+    assert not rec.via_writer and rec.rec is not None
+    assert read_rrd(tmp_path / "one.rrd")[L.ROBOTS]["rows"] > 0
+
+
 def test_close_without_waiting_then_drain(cfg, team, learned, tmp_path):
     paths = [tmp_path / f"run{k}.rrd" for k in range(3)]
     for k, p in enumerate(paths):
