@@ -155,6 +155,20 @@ def test_tip_and_push_out_are_detected(backend: PhysicsBackend, kind: str, reaso
     assert backend.advance_to(50.0) == [] and backend.time == 50.0
 
 
+@pytest.mark.parametrize("kind,reason", [("tip", "tipped"), ("push_out", "left_arena")])
+def test_faults_on_dwelling_robots_are_detected(backend: PhysicsBackend, kind: str,
+                                                reason: str) -> None:
+    """A dwelling robot's pose is not read while nothing can move it; a fault on it must
+    still be found at once (robot 1 keeps driving, so the world is stepped)."""
+    backend.reset(world([(2.0, 2.0, 0.0), (2.0, 8.0, 0.0)], 2, faults=(Fault(0, 20.0, kind),)))
+    backend.assign(0, Task(0, 0, 4.0, 2.0, 60.0, 0.0), 0)  # arrives after ~3 s, dwells 60 s
+    backend.assign(1, Task(1, 1, 18.0, 18.0, 1.0, 0.0), 0)
+    events = backend.advance_to(25.0)
+    fails = [e for e in events if isinstance(e, Failure)]
+    assert [(f.robot, f.reason, f.task_ids) for f in fails] == [(0, reason, (0,))]
+    assert 20.0 <= fails[0].time <= 20.0 + CFG.dt * CFG.control_every + 1e-9
+
+
 def test_faults_on_idle_robots_and_idle_jump(backend: PhysicsBackend) -> None:
     backend.reset(world([(5.0, 5.0, 0.0)], 1, faults=(Fault(0, 30.0, "tip"),)))
     events = backend.advance_to(20.0)

@@ -54,7 +54,7 @@ class _Bot:
 
     __slots__ = ("body", "queue", "mode", "turning", "factor", "wait_until", "pending",
                  "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival", "state",
-                 "profiled", "path", "wp", "rest")
+                 "profiled", "path", "wp", "rest", "disturbed")
 
     def __init__(self, body: int, state: profiles.BodyState, profiled: bool = False) -> None:
         self.body = body
@@ -76,6 +76,7 @@ class _Bot:
         self.path: tuple[tuple[float, float], ...] = ()  # waypoints of the leg, m
         self.wp = 0  # index of the current waypoint in path
         self.rest = 0.0  # nominal drive time (s) of the path after the current waypoint
+        self.disturbed = False  # a fault moved the body: the detectors always watch it
 
 
 class PhysicsBackend:
@@ -115,6 +116,7 @@ class PhysicsBackend:
         self._states0: list[profiles.BodyState] = []  # per body, as loaded
         self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
         self._yielding: Yielding | None = None  # ORCA avoidance (physics.avoidance: orca)
+        self._rest_unwatched = False  # resting robots' poses are not read (see reset)
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -142,6 +144,9 @@ class PhysicsBackend:
                             m.speed, g.max_wheel_speed * g.wheel_radius)
             self._joints = list(self.model.wheel_joints)
         self._yielding = self._make_yielding(world)
+        # nothing can move a robot standing still with its wheels at 0 when robots do not
+        # touch each other: its pose is not read (detectors) until it drives or a fault hits it
+        self._rest_unwatched = not self.cfg.robot_collisions and self._yielding is None
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self.time = self._base = 0.0
         self._n = self.steps = self._busy = self._driving = 0
@@ -323,9 +328,15 @@ class PhysicsBackend:
         yielding = self._yielding
         cmds: dict[int, tuple[float, float]] = {}  # with avoidance: decided after the loop
         aims: dict[int, tuple[float, float, float]] = {}
+        unwatched = self._rest_unwatched
         for i, bot in enumerate(self._bots):
             mode = bot.mode
             if mode == DEAD:
+                continue
+            if unwatched and not bot.disturbed and (
+                    mode == IDLE or (mode == WAIT and t + _EPS_T < bot.wait_until)):
+                if bot.state.battery is not None:  # at rest: nothing can move it
+                    self._update_battery(bot, t)
                 continue
             pos, (qx, qy, qz, qw) = get_pose(bot.body, physicsClientId=cid)
             if 1.0 - 2.0 * (qx * qx + qy * qy) < cos_tip:
@@ -473,6 +484,7 @@ class PhysicsBackend:
         assert self._world is not None and self.model is not None
         cid = self._cid
         diffbot.allow_sleep(cid, bot.body, False)  # the fault acts on an awake body
+        bot.disturbed = True
         x, y, yaw = self._pose(fault.robot)
         if fault.kind == "disable":
             self._send(bot, 0.0, 0.0)
