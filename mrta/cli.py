@@ -234,8 +234,13 @@ def cmd_bench(args: argparse.Namespace) -> int:
         doc = {"dt_study": dt_study(cfg)}
         if not args.json:
             sys.stdout.write(dt_table(doc["dt_study"]) + "\n")
-            sys.stdout.write(f"recommended dt: {doc['dt_study']['recommended_dt']}, profile dt: "
-                             f"{doc['dt_study']['recommended_profile_dt']}\n")
+            st = doc["dt_study"]
+            sys.stdout.write(f"recommended dt: {st['recommended_dt']} s at "
+                             f"{st['configured_iterations']} iterations (fewest iterations at "
+                             f"the configured dt: {st['recommended_iterations']}); profile dt: "
+                             f"{st['recommended_profile_dt']} s at "
+                             f"{st['configured_profile_iterations']} iterations (fewest: "
+                             f"{st['recommended_profile_iterations']})\n")
             return 0
         sys.stdout.write(json.dumps(doc, indent=1) + "\n")
         return 0

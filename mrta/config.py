@@ -203,7 +203,10 @@ class PhysicsConfig:
     profile_dt: float = _f(1.0 / 60.0, lo=0.0, lo_open=True, hi=0.1,
                            doc="physics time step for teams with physical profiles, s")
     control_every: int = _f(2, lo=1, doc="physics steps per controller update (20 Hz at dt 1/40)")
-    solver_iterations: int = _f(10, lo=1)
+    solver_iterations: int = _f(6, lo=1, doc="constraint-solver iterations per step (factor "
+                                "robots; see mrta bench --dt-study)")
+    profile_solver_iterations: int = _f(10, lo=1, doc="solver iterations for teams with "
+                                        "physical profiles")
     urdf: str = _f("models/diffbot.urdf", doc="robot model, relative to the project root or absolute")
     arrival_tolerance: float = _f(0.15, lo=0.0, lo_open=True, doc="m")
     robot_collisions: bool = _f(False, doc="robots collide with each other")

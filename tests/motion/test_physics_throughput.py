@@ -87,14 +87,20 @@ def test_dt_study_flags_a_coarse_step_and_recommends_a_fine_one() -> None:
     from mrta.config import Config
     from mrta.motion.physics.dtstudy import dt_study, dt_table
 
-    doc = dt_study(Config(), dts=(1 / 240, 1 / 60, 1 / 8), iterations=(10,),
+    cfg = Config()
+    cfg = dataclasses.replace(cfg, physics=dataclasses.replace(cfg.physics, dt=1 / 60,
+                                                               solver_iterations=10))
+    doc = dt_study(cfg, dts=(1 / 240, 1 / 60, 1 / 8), iterations=(2, 10, 20),
                    types=[("factor 1", 1.0, None)])
-    worst = {(round(1 / r["dt"]), r["control_every"]): r["worst"] for r in doc["rows"]}
-    assert worst[(240, 1)] == 0.0  # the reference itself
-    assert 0.0 < worst[(60, 1)] <= 0.01 < worst[(8, 1)]
+    worst = {(round(1 / r["dt"]), r["solver_iterations"], r["control_every"]): r["worst"]
+             for r in doc["rows"]}
+    assert worst[(240, 10, 1)] == 0.0  # the reference itself
+    assert 0.0 < worst[(60, 10, 1)] <= 0.01 < worst[(8, 10, 1)]
     assert doc["recommended_dt"] == pytest.approx(1 / 60)
     assert doc["recommended_profile_dt"] is None  # no profile types studied
-    assert (40, 2) in worst  # the configured dt and controller rate are always studied
+    assert worst[(60, 2, 1)] > 0.01  # too few iterations: off even at a fine step
+    assert doc["recommended_iterations"] == 10  # the fewest within 1 % at dt 1/60
+    assert (60, 10, 2) in worst  # the configured dt and controller rate are always studied
     assert "| 1/8 | 10 | 1 |" in dt_table(doc)
 
 
@@ -130,3 +136,26 @@ def test_torque_limited_profiles_converge_at_profile_dt(kind: str) -> None:
     got = completion_times(cfg.physics, robot)
     assert set(got) == set(ref) and len(ref) == 12
     assert max(abs(got[k] - ref[k]) / ref[k] for k in ref) < 0.01
+
+
+def test_factor_and_profile_teams_step_with_their_own_dt_and_solver_iterations() -> None:
+    """Factor teams: physics.dt and solver_iterations; teams with physical profiles:
+    profile_dt and profile_solver_iterations (read back from PyBullet)."""
+    import pybullet as p
+
+    from mrta.config import RobotProfile
+
+    cfg = dataclasses.replace(PhysicsConfig(), solver_iterations=5, profile_solver_iterations=13)
+    poses = np.array([[2.0, 2.0, 0.0], [4.0, 4.0, 0.0]])
+    plain = WorldSpec(poses, np.ones((2, 2)), 10.0, MotionParams())
+    profiled = dataclasses.replace(plain, profiles=(RobotProfile(0, "payload", 1.0),))
+    b = PhysicsBackend(cfg)
+    try:
+        got = []
+        for world in (plain, profiled, plain):
+            b.reset(world)
+            params = p.getPhysicsEngineParameters(physicsClientId=b._cid)  # noqa: SLF001
+            got.append((params["numSolverIterations"], params["fixedTimeStep"]))
+    finally:
+        b.close()
+    assert got == [(5, cfg.dt), (13, cfg.profile_dt), (5, cfg.dt)]

@@ -4,8 +4,9 @@ Semantics mirror :class:`mrta.motion.kinematic.KinematicBackend`: a task complet
 (physics time of arrival within ``arrival_tolerance``) + dwell * factor; a failed robot's
 unfinished tasks come back in the :class:`Failure` and the robot is dead afterwards.
 Poor performers are slow in the physics: every speed limit is divided by the per-task
-factor. Time advances in fixed steps of ``physics.dt`` s (``physics.profile_dt`` for a team
-with physical profiles: torque- and traction-limited driving needs finer steps) with a controller update every
+factor. Time advances in fixed steps of ``physics.dt`` s with ``physics.solver_iterations``
+(``physics.profile_dt`` and ``profile_solver_iterations`` for a team with physical profiles:
+torque- and traction-limited driving needs finer steps) with a controller update every
 ``control_every`` steps; when no robot has a task, or every busy robot dwells and every
 robot is at rest, time jumps without stepping. Robots at rest sleep (PyBullet
 deactivation: almost free per step); a worker's world is reused across episodes of the
@@ -99,6 +100,7 @@ class PhysicsBackend:
         self.time = 0.0
         self.steps = 0  # physics steps taken since reset (for benchmarks)
         self.dt = physics.dt  # s: physics.profile_dt for teams with physical profiles
+        self.iterations = physics.solver_iterations  # profile_solver_iterations for those
         self._cid = client.connect(physics.gui)
         self._bots: list[_Bot] = []
         self._world: WorldSpec | None = None
@@ -126,6 +128,8 @@ class PhysicsBackend:
             if not 0 <= f.robot < world.n_robots:
                 raise ValueError(f"fault on robot {f.robot}, but the world has {world.n_robots}")
         self.dt = self.cfg.profile_dt if world.profiles else self.cfg.dt
+        self.iterations = (self.cfg.profile_solver_iterations if world.profiles
+                           else self.cfg.solver_iterations)
         obstacles = world.world.obstacles if world.world is not None else ()
         key = (world.n_robots, world.arena_size, tuple(world.profiles), obstacles)
         if self._bots and self._loaded == key:
@@ -155,7 +159,7 @@ class PhysicsBackend:
     def _build_world(self, world: WorldSpec) -> None:
         """Reset the PyBullet simulation and load the ground, walls and robots."""
         cfg, cid = self.cfg, self._cid
-        client.build_static_world(cid, self.dt, cfg.solver_iterations, world.arena_size,
+        client.build_static_world(cid, self.dt, self.iterations, world.arena_size,
                                   self.walls, cfg.gui)
         if world.world is not None:
             build_obstacles(cid, world.world.obstacles)

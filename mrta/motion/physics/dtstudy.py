@@ -6,16 +6,19 @@ of its configured range), a fixed scenario (``N_ROBOTS`` robots, each driving ``
 random waypoints with a dwell, all of that type) runs in each of ``WORLDS`` (the empty
 arena, and the same arena with ``OBSTACLES`` around which the legs are planned) at every
 (dt, solver iterations) of the grid; each run's completion times (s) are compared with the
-reference run at dt = 1/240 s and the configured solver iterations. Reported per
+reference run at dt = 1/240 s and ``REF_ITERATIONS`` solver iterations. Reported per
 configuration and type: the largest relative difference |t - t_ref| / t_ref over the tasks
 of both worlds (``max_rel_diff``; per world in ``max_rel_diff_by_world``), and the bare
 stepping cost (CPU s per simulated s of ``COST_ROBOTS`` driving robots).
 
 The recommended ``physics.dt`` is the largest dt within ``TOLERANCE`` for every factor
-robot at the configured solver iterations; ``recommended_profile_dt`` the same for the
-physical profiles (``physics.profile_dt``; None when no dt coarser than 1/240 s is). Both
-are read from rows with the controller at every step; the configured rows (``physics.dt``
-and ``physics.profile_dt`` with ``control_every``) are studied too.
+robot at the configured ``solver_iterations``; ``recommended_profile_dt`` the same for the
+physical profiles (``physics.profile_dt`` at ``profile_solver_iterations``; None when no dt
+coarser than 1/240 s is). ``recommended_iterations`` / ``recommended_profile_iterations``:
+the fewest iterations of the grid within ``TOLERANCE`` at the configured dt / profile dt.
+All are read from rows with the controller at every step; the configured rows
+(``physics.dt`` and ``physics.profile_dt`` with their iterations and ``control_every``)
+are studied too.
 """
 
 from __future__ import annotations
@@ -37,7 +40,8 @@ from mrta.world import Obstacle, World
 log = logging.getLogger(__name__)
 
 DTS = (1 / 240, 1 / 120, 1 / 60, 1 / 45, 1 / 40, 1 / 30)  # s
-ITERATIONS = (10, 20)
+ITERATIONS = (6, 10, 20)
+REF_ITERATIONS = 10  # solver iterations of the reference run at dt = 1/240 s
 FACTORS = (1.0, 2.0, 3.0)  # factor robots: good, and the poor performers' means of Fig. 5
 TOLERANCE = 0.01  # largest relative completion-time difference from dt = 1/240 s
 N_ROBOTS, N_TASKS, ARENA, DWELL, SEED = 3, 4, 16.0, 5.0, 3
@@ -132,16 +136,19 @@ def dt_study(config: Config, dts: Sequence[float] = DTS,
     ``worlds``; returns rows and the recommended dt (s)."""
     cfg = config.physics
     kinds = list(types) if types is not None else robot_types(config)
-    ref_cfg = dataclasses.replace(cfg, dt=FINE_DT, profile_dt=FINE_DT, control_every=1)
+    ref_cfg = dataclasses.replace(cfg, dt=FINE_DT, profile_dt=FINE_DT, control_every=1,
+                                  solver_iterations=REF_ITERATIONS,
+                                  profile_solver_iterations=REF_ITERATIONS)
     refs = {(k[0], w): completion_times(ref_cfg, k, root, w, config) for k in kinds for w in worlds}
     grid = [(dt, its, 1) for dt in dts for its in iterations]
     if cfg.control_every != 1:  # the configured controller rate, at the configured dt(s)
-        for dt in dict.fromkeys((cfg.dt, cfg.profile_dt)):
-            grid.append((dt, cfg.solver_iterations, cfg.control_every))
+        for conf in dict.fromkeys(((cfg.dt, cfg.solver_iterations),
+                                   (cfg.profile_dt, cfg.profile_solver_iterations))):
+            grid.append((*conf, cfg.control_every))
     rows = []
     for dt, its, every in grid:
         c = dataclasses.replace(cfg, dt=dt, profile_dt=dt, solver_iterations=its,
-                                control_every=every)
+                                profile_solver_iterations=its, control_every=every)
         by_world: dict[str, dict[str, float]] = {w: {} for w in worlds}
         for kind in kinds:
             name = kind[0]
@@ -161,29 +168,47 @@ def dt_study(config: Config, dts: Sequence[float] = DTS,
         rows.append(row)
     factor_names = [k[0] for k in kinds if k[2] is None]
     profile_names = [k[0] for k in kinds if k[2] is not None]
-    return {"reference_dt": FINE_DT, "reference_iterations": cfg.solver_iterations,
+    return {"reference_dt": FINE_DT, "reference_iterations": REF_ITERATIONS,
             "tolerance": TOLERANCE, "types": [k[0] for k in kinds],
             "scenario": {"robots": N_ROBOTS, "tasks_each": N_TASKS, "arena_m": ARENA,
                          "dwell_s": DWELL, "seed": SEED, "worlds": list(worlds),
                          "obstacles": [ob._asdict() for ob in OBSTACLES]},
             "rows": rows, "recommended_dt": _largest_ok(rows, factor_names, cfg.solver_iterations),
-            "recommended_profile_dt": _largest_ok(rows, profile_names, cfg.solver_iterations),
+            "recommended_profile_dt": _largest_ok(rows, profile_names,
+                                                  cfg.profile_solver_iterations),
+            "recommended_iterations": _fewest_ok(rows, factor_names, cfg.dt),
+            "recommended_profile_iterations": _fewest_ok(rows, profile_names, cfg.profile_dt),
             "configured_dt": cfg.dt, "configured_profile_dt": cfg.profile_dt,
+            "configured_iterations": cfg.solver_iterations,
+            "configured_profile_iterations": cfg.profile_solver_iterations,
             "configured_control_every": cfg.control_every,
             "configured_within_tolerance": {
-                **{n: d <= TOLERANCE for n, d in _configured_row(rows, cfg, cfg.dt)["max_rel_diff"].items()
+                **{n: d <= TOLERANCE for n, d in _configured_row(
+                    rows, cfg.dt, cfg.solver_iterations, cfg.control_every)["max_rel_diff"].items()
                    if n in factor_names},
-                **{n: d <= TOLERANCE for n, d in _configured_row(rows, cfg, cfg.profile_dt)["max_rel_diff"].items()
+                **{n: d <= TOLERANCE for n, d in _configured_row(
+                    rows, cfg.profile_dt, cfg.profile_solver_iterations,
+                    cfg.control_every)["max_rel_diff"].items()
                    if n in profile_names}}}
 
 
-def _configured_row(rows: list[dict[str, Any]], cfg: PhysicsConfig, dt: float) -> dict[str, Any]:
-    """The row of ``dt`` s at the configured solver iterations and control_every."""
+def _configured_row(rows: list[dict[str, Any]], dt: float, iterations: int,
+                    every: int) -> dict[str, Any]:
+    """The row of ``dt`` s at ``iterations`` and controller every ``every`` steps."""
     for r in rows:
-        if (r["dt"], r["solver_iterations"], r["control_every"]) == (
-                dt, cfg.solver_iterations, cfg.control_every):
+        if (r["dt"], r["solver_iterations"], r["control_every"]) == (dt, iterations, every):
             return r
     return {"max_rel_diff": {}}
+
+
+def _fewest_ok(rows: list[dict[str, Any]], names: list[str], dt: float) -> int | None:
+    """Fewest solver iterations within TOLERANCE for every type in ``names`` at ``dt`` s
+    (controller at every step; None when none is, or there are no such types)."""
+    if not names:
+        return None
+    ok = [r["solver_iterations"] for r in rows if r["dt"] == dt and r["control_every"] == 1
+          and all(r["max_rel_diff"][n] <= TOLERANCE for n in names)]
+    return min(ok, default=None)
 
 
 def _largest_ok(rows: list[dict[str, Any]], names: list[str], iterations: int) -> float | None:
@@ -193,7 +218,7 @@ def _largest_ok(rows: list[dict[str, Any]], names: list[str], iterations: int) -
         return None
     ok = [r["dt"] for r in rows if r["solver_iterations"] == iterations and r["dt"] > FINE_DT
           and r["control_every"] == 1 and all(r["max_rel_diff"][n] <= TOLERANCE for n in names)]
-    return max(ok, default=None)
+    return min(ok, default=None)
 
 
 def dt_table(doc: dict[str, Any]) -> str:
