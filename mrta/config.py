@@ -203,7 +203,7 @@ class PhysicsConfig:
     profile_dt: float = _f(1.0 / 60.0, lo=0.0, lo_open=True, hi=0.1,
                            doc="physics time step for teams with physical profiles, s")
     control_every: int = _f(2, lo=1, doc="physics steps per controller update (20 Hz at dt 1/40)")
-    solver_iterations: int = _f(6, lo=1, doc="constraint-solver iterations per step (factor "
+    solver_iterations: int = _f(8, lo=1, doc="constraint-solver iterations per step (factor "
                                 "robots; see mrta bench --dt-study)")
     profile_solver_iterations: int = _f(10, lo=1, doc="solver iterations for teams with "
                                         "physical profiles")

@@ -40,7 +40,7 @@ from mrta.world import Obstacle, World
 log = logging.getLogger(__name__)
 
 DTS = (1 / 240, 1 / 120, 1 / 60, 1 / 45, 1 / 40, 1 / 30)  # s
-ITERATIONS = (6, 10, 20)
+ITERATIONS = (6, 8, 10, 20)
 REF_ITERATIONS = 10  # solver iterations of the reference run at dt = 1/240 s
 FACTORS = (1.0, 2.0, 3.0)  # factor robots: good, and the poor performers' means of Fig. 5
 TOLERANCE = 0.01  # largest relative completion-time difference from dt = 1/240 s
