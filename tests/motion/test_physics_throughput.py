@@ -90,13 +90,14 @@ def test_dt_study_flags_a_coarse_step_and_recommends_a_fine_one() -> None:
     cfg = Config()
     cfg = dataclasses.replace(cfg, physics=dataclasses.replace(cfg.physics, dt=1 / 60,
                                                                solver_iterations=10))
-    doc = dt_study(cfg, dts=(1 / 240, 1 / 60, 1 / 8), iterations=(2, 10, 20),
+    doc = dt_study(cfg, dts=(1 / 240, 1 / 120, 1 / 60, 1 / 8), iterations=(2, 10, 20),
                    types=[("factor 1", 1.0, None)])
     worst = {(round(1 / r["dt"]), r["solver_iterations"], r["control_every"]): r["worst"]
              for r in doc["rows"]}
     assert worst[(240, 10, 1)] == 0.0  # the reference itself
     assert 0.0 < worst[(60, 10, 1)] <= 0.01 < worst[(8, 10, 1)]
-    assert doc["recommended_dt"] == pytest.approx(1 / 60)
+    assert worst[(120, 10, 1)] <= 0.01
+    assert doc["recommended_dt"] == pytest.approx(1 / 60)  # the largest within 1 %
     assert doc["recommended_profile_dt"] is None  # no profile types studied
     assert worst[(60, 2, 1)] > 0.01  # too few iterations: off even at a fine step
     assert doc["recommended_iterations"] == 10  # the fewest within 1 % at dt 1/60

@@ -218,7 +218,7 @@ def _largest_ok(rows: list[dict[str, Any]], names: list[str], iterations: int) -
         return None
     ok = [r["dt"] for r in rows if r["solver_iterations"] == iterations and r["dt"] > FINE_DT
           and r["control_every"] == 1 and all(r["max_rel_diff"][n] <= TOLERANCE for n in names)]
-    return min(ok, default=None)
+    return max(ok, default=None)
 
 
 def dt_table(doc: dict[str, Any]) -> str:
