@@ -24,7 +24,9 @@ def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
     factors (simulated s per wall s, and per CPU s of this process: robust to a shared
     machine). On physics also ``episode_physics_share``: the share of the episodes' wall
     time spent inside ``stepSimulation`` (median over episodes), and
-    ``episode_physics_share_cpu``, the same as CPU time of the episode's thread."""
+    ``episode_physics_share_cpu``, the same as CPU time of the episode's thread, and
+    ``episode_dt`` (s) / ``episode_solver_iterations``, the step the episodes were run at
+    (``physics.profile_dt`` and ``profile_solver_iterations`` for teams with profiles)."""
     team = cell_team(cfg, cell)
     learned = learning_phase(replace(cfg, backend="kinematic"), cell)
     backend = make_backend(cfg.backend, cfg)
@@ -41,6 +43,8 @@ def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
                 share.append(timer.seconds / times[-1])
                 share_cpu.append(timer.cpu_seconds / max(time.thread_time() - tc0, 1e-12))
             sim.append(res.sim_time)
+        stepped = {"episode_dt": getattr(backend, "dt", None),
+                   "episode_solver_iterations": getattr(backend, "iterations", None)}
     finally:
         backend.close()
     q = statistics.quantiles(times, n=4) if len(times) > 1 else [times[0]] * 3
@@ -53,6 +57,7 @@ def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
     if share:
         out["episode_physics_share"] = statistics.median(share)
         out["episode_physics_share_cpu"] = statistics.median(share_cpu)
+        out.update(stepped)  # the step the episodes used (profile_dt for physical teams)
     return out
 
 

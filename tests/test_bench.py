@@ -44,5 +44,24 @@ def test_physics_episodes_report_the_share_of_time_inside_stepping() -> None:
     cfg = replace(Config(), **{"team.n_robots": 3, "tasks.per_robot": 2,
                                "learning.learning_auctions": 6, "backend": "physics"})
     d = bench.time_episodes(cfg, 1)
-    assert 0.2 < d["episode_physics_share"] < 1.0
-    assert 0.2 < d["episode_physics_share_cpu"] <= 1.0
+    # a tiny episode (3 robots, 6 tasks) spends only ~0.2-0.4 of its time stepping; the
+    # bounds check that the timer ran, not a speed (0 when it is not entered)
+    assert 0.02 < d["episode_physics_share"] < 1.0
+    assert 0.02 < d["episode_physics_share_cpu"] <= 1.0
+    assert (d["episode_dt"], d["episode_solver_iterations"]) == (
+        cfg.physics.dt, cfg.physics.solver_iterations)
+
+
+def test_physics_episodes_of_profiled_teams_report_the_profile_step() -> None:
+    from mrta.config import config_from_dict
+    from mrta.experiment.protocol import Cell
+
+    cfg = config_from_dict({
+        "backend": "physics", "arena": {"size": 20.0}, "team": {"n_robots": 3},
+        "tasks": {"per_robot": 2}, "learning": {"learning_auctions": 6},
+        "experiment": {"mus": [1.0], "n_poor": [1], "runs": 1},
+        "profiles": {"mode": "physical", "draw": ["wheel_radius"],
+                     "calibration": {"legs": 2, "leg_min": 1.0, "leg_max": 5.0, "bins": 1}}})
+    d = bench.time_episodes(cfg, 1, cell=Cell(1.0, 1))
+    assert (d["episode_dt"], d["episode_solver_iterations"]) == (
+        cfg.physics.profile_dt, cfg.physics.profile_solver_iterations)
