@@ -19,7 +19,7 @@ log = logging.getLogger(__name__)
 
 
 def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
-                  cell: Cell = Cell(2.0, 3)) -> dict[str, float]:
+                  cell: Cell = Cell(2.0, 3)) -> dict[str, Any]:
     """Median and quartiles of wall ms per default episode on one core; real-time
     factors (simulated s per wall s, and per CPU s of this process: robust to a shared
     machine). On physics also ``episode_physics_share``: the share of the episodes' wall
@@ -49,7 +49,7 @@ def time_episodes(cfg: Config, episodes: int, strategy: str = "policy_learner",
         backend.close()
     q = statistics.quantiles(times, n=4) if len(times) > 1 else [times[0]] * 3
     med = statistics.median(times)
-    out = {"ms_per_episode": 1e3 * med, "ms_per_episode_q1": 1e3 * q[0],
+    out: dict[str, Any] = {"ms_per_episode": 1e3 * med, "ms_per_episode_q1": 1e3 * q[0],
            "ms_per_episode_q3": 1e3 * q[2], "episodes": episodes,
            "sim_s_per_episode": statistics.median(sim),
            "real_time_factor": statistics.median(s / t for s, t in zip(sim, times)),
