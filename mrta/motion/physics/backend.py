@@ -4,8 +4,9 @@ Semantics mirror :class:`mrta.motion.kinematic.KinematicBackend`: a task complet
 (physics time of arrival within ``arrival_tolerance``) + dwell * factor; a failed robot's
 unfinished tasks come back in the :class:`Failure` and the robot is dead afterwards.
 Poor performers are slow in the physics: every speed limit is divided by the per-task
-factor. Time advances in fixed steps of ``physics.dt`` s (``physics.profile_dt`` for a team
-with physical profiles: torque- and traction-limited driving needs finer steps) with a controller update every
+factor. Time advances in fixed steps of ``physics.dt`` s with ``physics.solver_iterations``
+(``physics.profile_dt`` and ``profile_solver_iterations`` for a team with physical profiles:
+torque- and traction-limited driving needs finer steps) with a controller update every
 ``control_every`` steps; when no robot has a task, or every busy robot dwells and every
 robot is at rest, time jumps without stepping. Robots at rest sleep (PyBullet
 deactivation: almost free per step); a worker's world is reused across episodes of the
@@ -54,7 +55,7 @@ class _Bot:
 
     __slots__ = ("body", "queue", "mode", "turning", "factor", "wait_until", "pending",
                  "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival", "state",
-                 "profiled", "path", "wp", "rest")
+                 "profiled", "path", "wp", "rest", "disturbed")
 
     def __init__(self, body: int, state: profiles.BodyState, profiled: bool = False) -> None:
         self.body = body
@@ -76,6 +77,7 @@ class _Bot:
         self.path: tuple[tuple[float, float], ...] = ()  # waypoints of the leg, m
         self.wp = 0  # index of the current waypoint in path
         self.rest = 0.0  # nominal drive time (s) of the path after the current waypoint
+        self.disturbed = False  # a fault moved the body: the detectors always watch it
 
 
 class PhysicsBackend:
@@ -98,6 +100,7 @@ class PhysicsBackend:
         self.time = 0.0
         self.steps = 0  # physics steps taken since reset (for benchmarks)
         self.dt = physics.dt  # s: physics.profile_dt for teams with physical profiles
+        self.iterations = physics.solver_iterations  # profile_solver_iterations for those
         self._cid = client.connect(physics.gui)
         self._bots: list[_Bot] = []
         self._world: WorldSpec | None = None
@@ -115,6 +118,7 @@ class PhysicsBackend:
         self._states0: list[profiles.BodyState] = []  # per body, as loaded
         self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
         self._yielding: Yielding | None = None  # ORCA avoidance (physics.avoidance: orca)
+        self._rest_unwatched = False  # resting robots' poses are not read (see reset)
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -124,6 +128,8 @@ class PhysicsBackend:
             if not 0 <= f.robot < world.n_robots:
                 raise ValueError(f"fault on robot {f.robot}, but the world has {world.n_robots}")
         self.dt = self.cfg.profile_dt if world.profiles else self.cfg.dt
+        self.iterations = (self.cfg.profile_solver_iterations if world.profiles
+                           else self.cfg.solver_iterations)
         obstacles = world.world.obstacles if world.world is not None else ()
         key = (world.n_robots, world.arena_size, tuple(world.profiles), obstacles)
         if self._bots and self._loaded == key:
@@ -142,6 +148,9 @@ class PhysicsBackend:
                             m.speed, g.max_wheel_speed * g.wheel_radius)
             self._joints = list(self.model.wheel_joints)
         self._yielding = self._make_yielding(world)
+        # nothing can move a robot standing still with its wheels at 0 when robots do not
+        # touch each other: its pose is not read (detectors) until it drives or a fault hits it
+        self._rest_unwatched = not self.cfg.robot_collisions and self._yielding is None
         self._faults = sorted(world.faults, key=lambda f: (f.time, f.robot))
         self.time = self._base = 0.0
         self._n = self.steps = self._busy = self._driving = 0
@@ -150,7 +159,7 @@ class PhysicsBackend:
     def _build_world(self, world: WorldSpec) -> None:
         """Reset the PyBullet simulation and load the ground, walls and robots."""
         cfg, cid = self.cfg, self._cid
-        client.build_static_world(cid, self.dt, cfg.solver_iterations, world.arena_size,
+        client.build_static_world(cid, self.dt, self.iterations, world.arena_size,
                                   self.walls, cfg.gui)
         if world.world is not None:
             build_obstacles(cid, world.world.obstacles)
@@ -323,9 +332,15 @@ class PhysicsBackend:
         yielding = self._yielding
         cmds: dict[int, tuple[float, float]] = {}  # with avoidance: decided after the loop
         aims: dict[int, tuple[float, float, float]] = {}
+        unwatched = self._rest_unwatched
         for i, bot in enumerate(self._bots):
             mode = bot.mode
             if mode == DEAD:
+                continue
+            if unwatched and not bot.disturbed and (
+                    mode == IDLE or (mode == WAIT and t + _EPS_T < bot.wait_until)):
+                if bot.state.battery is not None:  # at rest: nothing can move it
+                    self._update_battery(bot, t)
                 continue
             pos, (qx, qy, qz, qw) = get_pose(bot.body, physicsClientId=cid)
             if 1.0 - 2.0 * (qx * qx + qy * qy) < cos_tip:
@@ -473,6 +488,7 @@ class PhysicsBackend:
         assert self._world is not None and self.model is not None
         cid = self._cid
         diffbot.allow_sleep(cid, bot.body, False)  # the fault acts on an awake body
+        bot.disturbed = True
         x, y, yaw = self._pose(fault.robot)
         if fault.kind == "disable":
             self._send(bot, 0.0, 0.0)
