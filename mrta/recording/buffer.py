@@ -8,7 +8,7 @@ functions ``part(buf, out)`` of these two, independent of the recorder. Units: s
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -64,7 +64,7 @@ class RecordingBuffer:
     def take_samples(self) -> None:
         """Set ``sample_t`` (m,) s and ``sample_p`` (m, n, 3) for a write: the keyframes of
         ``trace`` sampled every ``TRACE_DT`` s up to ``last_time`` (and at it), else the
-        buffered pose samples."""
+        buffered pose samples (if any)."""
         if self.trace is not None:
             if not self.trace:
                 self.sample_t, self.sample_p = np.zeros(0), np.zeros((0, 0, 3))
@@ -81,8 +81,13 @@ class RecordingBuffer:
             self.sample_t, self.sample_p = grid, out
         elif self.poses:
             self.sample_t, self.sample_p = np.asarray(self.pose_t), np.stack(self.poses)
-        else:
-            self.sample_t, self.sample_p = np.zeros(0), np.zeros((0, 0, 3))
+        # else: no keyframes nor poses buffered: the samples stay (none, or taken before)
+
+    def sampled(self) -> RecordingBuffer:
+        """A copy holding the pose samples instead of the keyframes / poses they come from
+        (what the writer process needs; the lists are shared, not copied)."""
+        self.take_samples()
+        return replace(self, trace=None, pose_t=[], poses=[])
 
     def pose_at(self, robot: int, t: float) -> tuple[float, float, float]:
         """Pose of ``robot`` at ``t`` s (the latest sample at or before t)."""

@@ -70,25 +70,44 @@ class FileJob:
     buf: RecordingBuffer
 
 
-def write_file(job: FileJob) -> list[str]:
-    """Write ``job`` to its file and finalise it (footer); the messages of the writers
-    that failed (:func:`write_parts`). Raises MrtaError if the file cannot be written."""
+def start_file(job: FileJob) -> tuple[rr.RecordingStream, list[str]]:
+    """Open ``job``'s file, send the blueprint and every writer part; the stream (still
+    to be finalised: :func:`finish_file`) and the messages of the writers that failed
+    (:func:`write_parts`). Raises MrtaError if the file cannot be written."""
     path = Path(job.path)
     try:  # the file sink opens the file in rerun's own thread: fail here, with a reason
         path.open("wb").close()
     except OSError as exc:
         raise MrtaError(f"{path}: cannot write the recording ({exc.strerror})") from None
     rec = new_stream(job.application_id, job.recording_id, job.buf.name)
-    failed: list[str] = []
     try:
         try:
             rec.set_sinks(rr.FileSink(str(path)))
         except Exception as exc:  # rerun raises its own error types
             raise MrtaError(f"{path}: cannot open the recording ({first_line(exc)})") from None
         send_layout(rec, job.spec)
+        failed = []
         if job.buf.start is not None:
             failed = write_parts(job.buf, Flush(rec, -np.inf, np.inf, False))
+    except BaseException:
+        rec.disconnect()
+        raise
+    return rec, failed
+
+
+def finish_file(rec: rr.RecordingStream, path: str) -> None:
+    """Flush ``rec`` and finalise its file (rerun encodes and writes the footer)."""
+    try:
         rec.flush()
+    except Exception as exc:
+        raise MrtaError(f"{path}: cannot write the recording ({first_line(exc)})") from None
     finally:
         rec.disconnect()
+
+
+def write_file(job: FileJob) -> list[str]:
+    """Write ``job`` to its file and finalise it (footer); the messages of the writers
+    that failed (:func:`write_parts`). Raises MrtaError if the file cannot be written."""
+    rec, failed = start_file(job)
+    finish_file(rec, job.path)
     return failed

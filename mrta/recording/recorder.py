@@ -311,9 +311,9 @@ class RerunRecorder(EpisodeObserver):
             assert self.path is not None
             if self.buf.task_events:
                 self.buf.last_time = max(self.buf.last_time, self.buf.task_events[-1][0])
-            self._take_trace()
+            self._take_trace()  # sampled here: the writer process is the busier one
             self._ticket = writeproc.submit(FileJob(str(self.path), *self._ids, self.spec,
-                                                    self.buf))
+                                                    self.buf.sampled()))
             return
         self._write(hi=np.inf)
 

@@ -24,6 +24,7 @@ import atexit
 import logging
 import os
 import pickle
+import queue
 import subprocess
 import sys
 import threading
@@ -328,9 +329,21 @@ def _at_exit() -> None:
 
 
 # -- the writer process ------------------------------------------------------------------
+@dataclass
+class _Finish:
+    """A file whose parts are written (``rec`` to finalise), or that failed (``error``)."""
+
+    jid: int
+    path: str
+    rec: Any = None
+    warnings: list[str] = field(default_factory=list)
+    error: str | None = None
+
+
 def serve(job_fd: int, answer_fd: int) -> None:
     """Writer process main loop: write each job's file, answer (id, error, failed
-    parts, process CPU s); ends when the job pipe closes (also when the parent dies)."""
+    parts, process CPU s); ends when the job pipe closes (also when the parent dies)
+    after finishing the files received."""
     import gc
     import signal
 
@@ -350,30 +363,51 @@ def serve(job_fd: int, answer_fd: int) -> None:
     gc.freeze()
     gc.disable()
     answers.send((_READY, None, [], time.process_time()))
+    # a file is finalised (rerun's encoding, footer) by the finisher thread while this one
+    # writes the next: both wait on rerun's threads with the GIL released
+    finishing: queue.Queue[_Finish | None] = queue.Queue(maxsize=2)
+    gone = threading.Event()  # the parent is gone
+
+    def finisher() -> None:
+        while (item := finishing.get()) is not None:
+            error = item.error
+            if item.rec is not None:
+                try:
+                    filejob.finish_file(item.rec, item.path)
+                except MrtaError as exc:
+                    error = str(exc)
+                except Exception as exc:
+                    error = f"{item.path}: cannot write the recording ({filejob.first_line(exc)})"
+            item.rec = None
+            try:
+                answers.send((item.jid, error, item.warnings, time.process_time()))
+            except (BrokenPipeError, OSError):
+                gone.set()
+
+    thread = threading.Thread(target=finisher, name="mrta-finisher", daemon=True)
+    thread.start()
     done = 0
-    while True:
+    while not gone.is_set():
         try:
             msg = jobs.recv_bytes()
         except (EOFError, OSError):
             break
         jid = int.from_bytes(msg[:8], "little")
         path = "recording"
-        error: str | None = None
-        warnings: list[str] = []
         try:
             job: Any = pickle.loads(memoryview(msg)[8:])
             path = job.path
-            warnings = filejob.write_file(job)
+            rec, warnings = filejob.start_file(job)
+            finishing.put(_Finish(jid, path, rec, warnings))
         except MrtaError as exc:
-            error = str(exc)
+            finishing.put(_Finish(jid, path, error=str(exc)))
         except Exception as exc:
             log.exception("%s: could not write the recording", path)
-            error = f"{path}: cannot write the recording ({filejob.first_line(exc)})"
+            finishing.put(_Finish(jid, path, error=f"{path}: cannot write the recording "
+                                                   f"({filejob.first_line(exc)})"))
         del msg
-        try:
-            answers.send((jid, error, warnings, time.process_time()))
-        except (BrokenPipeError, OSError):  # the parent is gone
-            break
         done += 1
         if done % GC_EVERY == 0:
             gc.collect()
+    finishing.put(None)
+    thread.join()
