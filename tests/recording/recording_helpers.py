@@ -100,3 +100,14 @@ def blueprint_rows(path: Path) -> list[str]:
             row = {k: v for k, v in zip(cols, vals) if v is not None}
             rows.append(_IDS.sub("*", f"{chunk.entity_path} {sorted(row.items())!r}"))
     return sorted(rows)
+
+
+def store_kinds(path: Path) -> list[str]:
+    """Kinds of the stores a viewer is told about (``StoreInfo`` messages, by ``rerun rrd
+    print``): a blueprint whose store info is missing is in the file but not applied."""
+    import subprocess
+
+    out = subprocess.run([rerun_cli(), "rrd", "print", str(path)], capture_output=True,
+                         text=True, timeout=60).stdout.splitlines()
+    return [out[i + 2].strip().rstrip(",") for i, line in enumerate(out[:-2])
+            if line.startswith("StoreInfo {")]

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from recording_helpers import CELL, blueprint_rows, read_rrd, rerun_cli
+from recording_helpers import CELL, blueprint_rows, read_rrd, rerun_cli, store_kinds
 
 from mrta.errors import MrtaError
 from mrta.experiment.protocol import evaluation_run
@@ -74,6 +74,8 @@ def test_close_without_waiting_then_drain(cfg, team, learned, tmp_path):
         assert data[L.ROBOTS]["rows"] > 0 and data[L.EVENTS]["rows"] > 0
         assert data[L.EVENTS]["columns"]["TextLog:text"][-1][0].startswith("episode end")
         names.add(data["/__properties"]["static_columns"]["RecordingInfo:name"][0][0])
+        # every file, not only a writer's first, tells the viewer about its layout
+        assert set(store_kinds(p)) == {"Blueprint", "Recording"}
     assert names == {f"policy_learner mu=2 poor=3 run {k} kinematic" for k in range(3)}
 
 
