@@ -29,7 +29,9 @@ def record_overhead(cfg: Config, episodes: int = 5, strategy: str = "policy_lear
     the blocks of the per-episode means (ms). ``record_overhead`` = recorded / unrecorded
     wall - 1; ``record_overhead_cpu`` the same for CPU time: this process's plus the writer
     process's (all threads) when recorded, this process's when not. The writer's one-time
-    start (``writer_start_s``, s) is outside the blocks.
+    start (``writer_start_s``, s) is outside the blocks; ``drain_ms_per_block`` is the
+    wait for the files still being written after a recorded block's last episode (part
+    of the recorded time, spread over the block's episodes).
     """
     from mrta.recording.runs import episode_recorder
 
@@ -41,6 +43,7 @@ def record_overhead(cfg: Config, episodes: int = 5, strategy: str = "policy_lear
     backend = make_backend(cfg.backend, cfg)
     wall: dict[str, list[float]] = {"plain": [], "recorded": []}
     cpu: dict[str, list[float]] = {"plain": [], "recorded": [], "writer": []}
+    tail: list[float] = []  # s in drain() after a recorded block's last episode
     try:
         with tempfile.TemporaryDirectory() as tmp:
             for b in range(n_blocks):
@@ -58,7 +61,9 @@ def record_overhead(cfg: Config, episodes: int = 5, strategy: str = "policy_lear
                         evaluation_run(cfg, cell, team, learned, strategy, run, backend, [rec])
                     finally:
                         rec.close(wait=False)
+                t1 = time.perf_counter()
                 drain()
+                tail.append(time.perf_counter() - t1)
                 wall["recorded"].append((time.perf_counter() - t0) / k)
                 cpu["recorded"].append((time.process_time() - c0) / k)
                 cpu["writer"].append((writer_cpu_s() - w0) / k)
@@ -78,4 +83,5 @@ def record_overhead(cfg: Config, episodes: int = 5, strategy: str = "policy_lear
             "cpu_ms_per_episode_unrecorded": 1e3 * med["cpu_plain"],
             "cpu_ms_per_episode_recorded": 1e3 * med["cpu_recorded"],
             "writer_cpu_ms_per_episode": 1e3 * med["cpu_writer"],
-            "writer_start_s": start_s, "record_overhead_blocks": n_blocks}
+            "writer_start_s": start_s, "record_overhead_blocks": n_blocks,
+            "drain_ms_per_block": 1e3 * statistics.median(tail)}

@@ -104,6 +104,7 @@ def test_record_overhead_blocks_drain_and_cpu(cfg, monkeypatch):
     assert d["writer_cpu_ms_per_episode"] == pytest.approx(9.0)
     assert d["record_overhead_cpu"] == pytest.approx(1.4)
     assert d["writer_start_s"] > 0 and d["record_overhead_blocks"] == 2
+    assert d["drain_ms_per_block"] == pytest.approx(6.0)
     block = [(0, False), (1, False), (2, False), (0, True), (1, True), (2, True)]
     assert seen == block * 2
 
