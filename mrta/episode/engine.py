@@ -11,7 +11,9 @@ and reached through one :class:`CompositeObserver`. The parts:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+import gc
+from collections.abc import Iterator, Sequence
 
 from mrta.auction.auctioneer import robots_in_range
 from mrta.auction.strategies import Strategy, make_strategy
@@ -197,16 +199,42 @@ def final_thetas(strategy: Strategy, team: Team, bank: LearnerBank | None) -> li
     return [1.0] * team.n_robots
 
 
+@contextlib.contextmanager
+def cyclic_gc_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector paused inside (its previous state restored after).
+
+    An episode creates no reference cycles (tested: nothing for the collector after an
+    episode at 6 and 1,000 robots), so reference counting frees everything and the
+    collector's passes only cost time. Its full passes walk every live object, so their
+    cost grows with the team: 10-18 % of a 1,000-robot episode, nothing at 10 robots.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
+
+
 def run_episode(cfg: Config, scenario: Scenario, team: Team, strategy: str,
                 backend: MotionBackend, bank: LearnerBank | None = None,
                 observers: Sequence[EpisodeObserver] = (),
                 max_auctions: int | None = None) -> EpisodeResult:
-    """Play one episode and return its result.
+    """Play one episode and return its result (with the cyclic garbage collector paused:
+    :func:`cyclic_gc_paused`).
 
     ``bank`` carries the learners for ``policy_learner`` (updated in place, so a learning
     phase is a sequence of episodes sharing one bank). ``max_auctions`` stops announcing
     after that many tasks (the rest of the stream is dropped, not counted).
     """
+    with cyclic_gc_paused():
+        return _play(cfg, scenario, team, strategy, backend, bank, observers, max_auctions)
+
+
+def _play(cfg: Config, scenario: Scenario, team: Team, strategy: str, backend: MotionBackend,
+          bank: LearnerBank | None, observers: Sequence[EpisodeObserver],
+          max_auctions: int | None) -> EpisodeResult:
     strat = make_strategy(strategy, team.true_factors, bank)
     tasks = scenario.tasks if max_auctions is None else scenario.tasks[:max_auctions]
     cap = episode_time_cap(cfg, scenario)

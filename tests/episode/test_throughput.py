@@ -99,3 +99,60 @@ def test_kinematic_speed_bound_is_the_fastest_leg_so_far() -> None:
     assert b.speed_bound() == 2.0
     b.assign(1, Task(1, 1, 5.0, 9.0, 0.0, 0.0), 0)
     assert b.speed_bound() == 4.0  # robot 1 drives task 1 at 2 / 0.5 m/s
+
+
+def _episode_parts(n_robots: int = 6) -> tuple[Config, object, object, KinematicBackend]:
+    cfg = replace(Config(), **{"team.n_robots": n_robots, "tasks.per_robot": 10})
+    team = cell_team(cfg, Cell(2.0, 2))
+    scenario = make_scenario(cfg, team, generator(cfg.seed, "gc", 0))
+    return cfg, team, scenario, KinematicBackend()
+
+
+@pytest.mark.parametrize("strategy", ["policy_learner", "naive"])
+def test_an_episode_leaves_no_reference_cycles(strategy: str) -> None:
+    """The engine pauses the cyclic collector during an episode: that is only free if an
+    episode leaves nothing for it (reference counting frees every object)."""
+    import gc
+
+    from mrta.learning.bank import LearnerBank
+
+    cfg, team, scenario, backend = _episode_parts()
+    bank = (LearnerBank(cfg.learning, 6, generator(cfg.seed, "gc", "learner"))
+            if strategy == "policy_learner" else None)
+    gc.collect()
+    gc.disable()
+    try:
+        run_episode(cfg, scenario, team, strategy, backend, bank)  # type: ignore[arg-type]
+        assert gc.collect() == 0
+    finally:
+        gc.enable()
+
+
+def test_the_cyclic_collector_is_paused_in_an_episode_and_restored_after() -> None:
+    import gc
+
+    from mrta.observers import EpisodeObserver
+
+    seen: list[bool] = []
+
+    class Probe(EpisodeObserver):
+        def on_announce(self, time: float, task: object) -> None:
+            seen.append(gc.isenabled())
+            if len(seen) == 3 and fail:
+                raise RuntimeError("observer failed")
+
+    cfg, team, scenario, backend = _episode_parts()
+    assert gc.isenabled()
+    fail = False
+    run_episode(cfg, scenario, team, "naive", backend, None, [Probe()])  # type: ignore[arg-type]
+    assert seen and not any(seen) and gc.isenabled()
+    fail, seen[:] = True, []
+    with pytest.raises(RuntimeError):
+        run_episode(cfg, scenario, team, "naive", backend, None, [Probe()])  # type: ignore[arg-type]
+    assert gc.isenabled()  # restored after an exception too
+    gc.disable()
+    try:
+        run_episode(cfg, scenario, team, "naive", backend)  # type: ignore[arg-type]
+        assert not gc.isenabled()  # a caller's disabled collector stays disabled
+    finally:
+        gc.enable()
