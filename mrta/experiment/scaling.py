@@ -104,15 +104,20 @@ def _series(cfg: Config, backend: str, vary: str, sizes: Sequence[int], note: st
 
 
 def density_series(cfg: Config, sizes: Sequence[int] = DENSITY_TEAM_SIZES,
-                   tasks_each: int = DENSITY_TASKS_EACH, reps: int = 1) -> dict[str, Any]:
-    """The constant_density series: arena side = size * sqrt(n / DENSITY_BASE_ROBOTS) m."""
+                   tasks_each: int = DENSITY_TASKS_EACH, reps: int = 3,
+                   budget_s: float = 1.5) -> dict[str, Any]:
+    """The constant_density series: arena side = size * sqrt(n / DENSITY_BASE_ROBOTS) m.
+
+    Each point is the median of up to ``reps`` episodes, fewer once ``budget_s`` s are
+    spent (the small teams' 20-40 ms episodes get 3, the 1,000-robot one 1): one slow
+    sample of a small team moved the fitted exponent by up to 0.05."""
     points = []
     for n in sizes:
         side = cfg.arena.size * math.sqrt(n / DENSITY_BASE_ROBOTS)
         c = replace(cfg, backend="kinematic", **{"team.n_robots": n, "tasks.per_robot": tasks_each,
                                                  "arena.size": side})
         p = {"size": n, "n_robots": n, "tasks_each": tasks_each, "arena_m": side,
-             **time_episode(c, reps=reps, budget_s=0.0)}
+             **time_episode(c, reps=reps, budget_s=budget_s)}
         p["seconds"] = p["cpu_s"]
         log.info("scaling constant density n=%d (%.0f m arena): %.3f s wall, %.3f s cpu", n,
                  side, p["wall_s"], p["cpu_s"])
