@@ -174,3 +174,27 @@ def test_exit_completes_detached_files_and_stops_the_writer(tmp_path):
     for k in range(2):
         data = read_rrd(tmp_path / f"exit{k}.rrd")
         assert data[L.EVENTS]["columns"]["TextLog:text"][-1][0].startswith("episode end")
+
+
+def test_forked_child_starts_its_own_writer(cfg, team, learned, tmp_path):
+    """A forked child must not write into its parent's writer pipes (their answers would
+    go to the parent): it starts its own writer, whose file is complete."""
+    writeproc.ready()
+    parent_writer = writeproc.writer_pid()
+    out = tmp_path / "child.txt"
+    pid = os.fork()
+    if pid == 0:  # the child: record, report its writer, exit without the parent's atexit
+        code = 1
+        try:
+            record(cfg, team, learned, tmp_path / "child.rrd")
+            out.write_text(str(writeproc.writer_pid()))
+            code = 0
+        finally:
+            os._exit(code)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0
+    child_writer = int(out.read_text())
+    assert child_writer not in (parent_writer, None)
+    assert writeproc.writer_pid() == parent_writer
+    assert read_rrd(tmp_path / "child.rrd")[L.EVENTS]["rows"] > 0
+    record(cfg, team, learned, tmp_path / "parent.rrd")  # the parent's writer still answers
