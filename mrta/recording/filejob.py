@@ -9,8 +9,10 @@ for a :class:`FileJob`, which carries everything a file-only recording needs.
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import rerun as rr
@@ -20,11 +22,20 @@ from mrta.recording import series, writers
 from mrta.recording.blueprints import send_layout
 from mrta.recording.buffer import Flush, RecordingBuffer
 from mrta.recording.layout import LayoutSpec
+from mrta.recording.rows import Capture, replay
+
+Part = Callable[[RecordingBuffer, Flush], None]
 
 log = logging.getLogger(__name__)
 
 #: the writers in the order they send (the episode card first)
 PARTS = series.PARTS[:1] + writers.PARTS + series.PARTS[1:]
+#: the writers the episode's process runs for the writer process (into a Capture: they
+#: send only through ``send_rows``), chosen so that both processes need about the same
+#: CPU time; the writer process runs the others (the card and the scene log archetypes)
+PREPARED = tuple(p for p in PARTS if p.__name__ in
+                 ("write_poses", "write_metrics", "write_speeds", "write_events"))
+HERE = tuple(p for p in PARTS if p not in PREPARED)
 
 
 def first_line(exc: BaseException) -> str:
@@ -42,13 +53,13 @@ def new_stream(application_id: str, recording_id: str, name: str) -> rr.Recordin
     return rec
 
 
-def write_parts(buf: RecordingBuffer, out: Flush) -> list[str]:
-    """Run every writer on ``buf`` for the flush ``out`` (pose samples taken first); a
-    failing writer is logged and skipped, so that the file is still finalised. Returns
-    the failures as one-line messages."""
+def write_parts(buf: RecordingBuffer, out: Flush, parts: Sequence[Part] = PARTS) -> list[str]:
+    """Run the writers ``parts`` on ``buf`` for the flush ``out`` (pose samples taken
+    first); a failing writer is logged and skipped, so that the file is still finalised.
+    Returns the failures as one-line messages."""
     buf.take_samples()
     failed: list[str] = []
-    for part in PARTS:
+    for part in parts:
         try:
             part(buf, out)
         except Exception as exc:  # keep the other parts
@@ -61,13 +72,35 @@ def write_parts(buf: RecordingBuffer, out: Flush) -> list[str]:
 class FileJob:
     """A file-only recording to write: the .rrd ``path``, the stream's application and
     recording ids, the layout and the buffered episode (``buf.start`` None: an episode
-    that never started, written without data)."""
+    that never started, written without data). ``calls``: the rows of the ``PREPARED``
+    writers, captured already (:func:`prepare`); None: run every writer here."""
 
     path: str
     application_id: str
     recording_id: str
     spec: LayoutSpec
     buf: RecordingBuffer
+    calls: list[Any] | None = None
+
+
+def prepare(path: str, application_id: str, recording_id: str, spec: LayoutSpec,
+            buf: RecordingBuffer) -> FileJob:
+    """The job of a finished episode, its ``PREPARED`` writers run here (into a
+    :class:`~mrta.recording.rows.Capture`): the writer process then only sends their rows,
+    and receives no more of the buffer than the card and the scene need."""
+    b = buf.sampled()
+    if b.start is None:
+        return FileJob(path, application_id, recording_id, spec, b)
+    cap = Capture()
+    write_parts(b, Flush(cap, -np.inf, np.inf, False), PREPARED)  # type: ignore[arg-type]
+    res = b.result
+    # what the card, the scene and the task markers still read (the samples: only the
+    # red crosses of failed robots)
+    slim = replace(b, auctions=[], completions=[], theta=[], queue=[], speed_t=[], speeds=[],
+                   result=None if res is None else replace(res, completions=[], assignments={}))
+    if not b.failures:
+        slim.sample_t, slim.sample_p = np.zeros(0), np.zeros((0, 0, 3))
+    return FileJob(path, application_id, recording_id, spec, slim, cap.calls)
 
 
 def start_file(job: FileJob) -> tuple[rr.RecordingStream, list[str]]:
@@ -86,9 +119,14 @@ def start_file(job: FileJob) -> tuple[rr.RecordingStream, list[str]]:
         except Exception as exc:  # rerun raises its own error types
             raise MrtaError(f"{path}: cannot open the recording ({first_line(exc)})") from None
         send_layout(rec, job.spec)
-        failed = []
+        failed: list[str] = []  # (a prepared writer's failure was logged where it ran)
         if job.buf.start is not None:
-            failed = write_parts(job.buf, Flush(rec, -np.inf, np.inf, False))
+            out = Flush(rec, -np.inf, np.inf, False)
+            if job.calls is None:
+                failed += write_parts(job.buf, out)
+            else:
+                failed += write_parts(job.buf, out, HERE)
+                replay(job.calls, out)
     except BaseException:
         rec.disconnect()
         raise

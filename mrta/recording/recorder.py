@@ -38,7 +38,7 @@ from mrta.recording import layout as L
 from mrta.recording import writeproc, writers
 from mrta.recording.blueprints import open_in_background
 from mrta.recording.buffer import TRACE_DT, Flush, RecordingBuffer
-from mrta.recording.filejob import FileJob, first_line, new_stream, write_parts
+from mrta.recording.filejob import first_line, new_stream, prepare, write_parts
 from mrta.recording.writers import Box, Cylinder
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -311,9 +311,9 @@ class RerunRecorder(EpisodeObserver):
             assert self.path is not None
             if self.buf.task_events:
                 self.buf.last_time = max(self.buf.last_time, self.buf.task_events[-1][0])
-            self._take_trace()  # sampled here: the writer process is the busier one
-            self._ticket = writeproc.submit(FileJob(str(self.path), *self._ids, self.spec,
-                                                    self.buf.sampled()))
+            self._take_trace()  # sampled and prepared here: the writer is the busier one
+            self._ticket = writeproc.submit(prepare(str(self.path), *self._ids, self.spec,
+                                                    self.buf))
             return
         self._write(hi=np.inf)
 

@@ -53,6 +53,9 @@ def colours_u32(rgb: np.ndarray) -> np.ndarray:
 
 def _arrow(kind: str, v: Any) -> pa.Array:
     if isinstance(v, pa.Array):
+        if kind == "arrow":  # a pickled array loses its child fields' non-null flags
+            dtype = rr.components.LineStrip3DBatch._ARROW_DATATYPE
+            return v if v.type == dtype else v.view(dtype)
         return v
     if kind == "vec3":
         flat = pa.array(np.ascontiguousarray(v, dtype=np.float32).reshape(-1), type=pa.float32())
@@ -86,13 +89,37 @@ class _Batch:
         return self.array
 
 
+class Capture:
+    """Stands in for a recording stream: :func:`send_rows` calls on a flush to it are kept
+    (picklable: arrays and archetype classes), to be sent later to a real stream with
+    :func:`replay` (the episode's process prepares them, the writer process sends them)."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[str, Any, Any, Any, dict[str, Any]]] = []
+
+    def log(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("Capture records send_rows calls only")
+
+
+def replay(calls: Sequence[tuple[str, Any, Any, Any, dict[str, Any]]], out: Flush) -> None:
+    """Send captured :func:`send_rows` calls on the flush ``out``, in their order."""
+    for path, archetype, times, counts, fields in calls:
+        send_rows(out, path, archetype, times, counts, **fields)
+
+
 def send_rows(out: Flush, path: str, archetype: Any, times: Sequence[float] | np.ndarray,
               counts: Sequence[int] | np.ndarray | None = None, **fields: Any) -> None:
-    """Send the rows of ``times`` that fall in the window of the flush ``out``.
+    """Send the rows of ``times`` that fall in the window of the flush ``out`` (or keep
+    the call, if ``out.rec`` is a :class:`Capture`).
 
     counts: instances per row (None: one per row); fields: flat per-instance arrays (numpy,
     Arrow or lists) named as the archetype's fields (positions, colors, labels, ...).
     """
+    if isinstance(out.rec, Capture):  # positions are sent as float32: keep them so
+        out.rec.calls.append((path, archetype, times, counts, {
+            k: (np.asarray(v, dtype=np.float32) if _KIND[k] == "vec3" and
+                isinstance(v, np.ndarray) else v) for k, v in fields.items()}))
+        return
     t = np.asarray(times, dtype=np.float64)
     c = np.ones(len(t), dtype=np.int64) if counts is None else np.asarray(counts, dtype=np.int64)
     inst: np.ndarray | None = None  # instances to keep (None: all)

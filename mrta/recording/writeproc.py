@@ -8,8 +8,9 @@ while the parent process runs the next episode: on two cores the encoding runs i
 parallel with the simulation. The process is a fresh interpreter started lazily (not a
 fork: rerun runs its own threads, a forked copy of them would be dead; not
 multiprocessing's spawn either, which re-runs the parent's main script), once per parent
-process (a forked child starts its own), in its own session (Ctrl-C in the terminal
-reaches only the parent, which then finalises its files), and is shut down at exit after
+process (a forked child starts its own), in its own process group (Ctrl-C in the
+terminal reaches only the parent, which then finalises its files; the session, and with
+it the scheduler's autogroup, stays the parent's), and is shut down at exit after
 every outstanding file is complete; it also ends when the parent dies (end of its pipe).
 
 :func:`submit` returns a :class:`Ticket`; :func:`finish` waits for it (the file is
@@ -85,7 +86,7 @@ class _Writer:
             self.proc = subprocess.Popen(
                 [sys.executable, "-c", f"from mrta.recording.writeproc import serve; "
                  f"serve({job_r}, {ans_w})"], pass_fds=(job_r, ans_w), env=env,
-                stdin=subprocess.DEVNULL, start_new_session=True)
+                stdin=subprocess.DEVNULL, process_group=0)
         except OSError as exc:
             raise MrtaError(f"recording writer: cannot start {sys.executable} "
                             f"({exc.strerror})") from None
