@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import sys
@@ -39,7 +40,18 @@ class Counter(EpisodeObserver):
 
 
 def rerun_cli() -> str:
-    """The ``rerun`` executable next to this interpreter (the pinned SDK)."""
+    """The ``rerun`` executable of the pinned SDK: the binary inside the ``rerun_cli``
+    package when present (the ``rerun`` script next to the interpreter is a Python launcher
+    that, on Ctrl-C, exits without waiting for the binary: a test's receiver would be left
+    running), else the launcher next to this interpreter, else ``rerun`` on PATH."""
+    try:
+        import rerun_cli as package
+
+        binary = Path(package.__file__).parent / "rerun"
+        if binary.is_file() and os.access(binary, os.X_OK):
+            return str(binary)
+    except ImportError:
+        pass
     here = Path(sys.executable).parent / "rerun"
     found = str(here) if here.exists() else shutil.which("rerun")
     if not found:
