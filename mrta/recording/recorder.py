@@ -282,12 +282,6 @@ class RerunRecorder(EpisodeObserver):
             self.rec.disconnect()
 
     # -- poses --------------------------------------------------------------------------
-    def pose_samples(self) -> tuple[np.ndarray, np.ndarray]:
-        """Sample times (m,) s and poses (m, n, 3) as (x m, y m, yaw rad) so far."""
-        self._take_trace()
-        self.buf.take_samples()
-        return self.buf.sample_t, self.buf.sample_p
-
     def _take_trace(self) -> None:
         """Kinematic: the backend's keyframes into the buffer (sampled by the writer)."""
         if self._trace:
