@@ -108,8 +108,7 @@ def episode_json(cfg: Config, mu: float, n_poor: int, strategy: str, run: int = 
     if record is not None and spawn is None and connect is None:
         from mrta.recording import writeproc
 
-        if writeproc.cores() > 1:
-            writeproc.start()  # the writer process starts while the robots learn
+        writeproc.start()  # the writer process starts while the robots learn
     team = cell_team(cfg, cell)
     learned = (_learned_for(cfg, cell, learned_path, learn_backend) if strategy == "policy_learner"
                else LearnedFactors.untrained(cell, team))

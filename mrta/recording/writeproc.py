@@ -243,8 +243,10 @@ def cores() -> int:
 
 
 def start() -> None:
-    """Start the writer process if none is running (returns at once)."""
-    _current()
+    """Start the writer process if none is running and a second core is there to run it
+    (:func:`cores`; returns at once)."""
+    if cores() > 1:
+        _current()
 
 
 def ready(timeout: float = 120.0) -> float:
