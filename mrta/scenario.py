@@ -171,7 +171,7 @@ def _task_factors(cfg: Config, team: Team, n_tasks: int, rng: np.random.Generato
     ``n_tasks`` draws of ``rng`` (the same stream as one (n_robots, n_tasks) draw; rows
     after the last poor robot are never drawn, good robots' rows are drawn and dropped).
     Larger tables: each entry is a counter-based draw keyed by one word of ``rng`` and
-    (robot, task) (:func:`mrta.rng.keyed_normal`), made when a backend first reads it —
+    (robot, task) (:func:`mrta.rng.counter_normal`), made when a backend first reads it —
     equally distributed, not the same values as the sequential stream."""
     n, sigma, floor = team.n_robots, cfg.team.task_factor_sigma, cfg.team.min_factor
     poor = set(team.poor)

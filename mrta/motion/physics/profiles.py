@@ -6,7 +6,7 @@ is a time multiplier, and the robot's bid keeps coming from the shared nominal e
 - ``payload``: ``value`` kg added to the chassis mass (inertia scaled with the mass); the
   wheels keep their 0.25 N m torque limit, so the robot accelerates and turns more slowly.
 - ``weak_motor``: the wheel torque limit is ``value`` N m instead of the URDF's.
-- ``wheel_radius``: the wheels' true radius is ``value`` m (the casters are moved so the
+- ``wheel_radius``: the wheels' true radius is ``value`` m (the caster is moved so the
   chassis stays level); the controller still converts speeds with the believed URDF radius.
 - ``low_traction``: tyre (wheel) lateral friction coefficient ``value`` instead of 1.0, so
   the wheels slip when the commanded acceleration needs more traction than ``mu * N``.
@@ -55,7 +55,7 @@ def urdf_wheel_radius(urdf: Path) -> float:
 
 def body_urdf(urdf: Path, profile: RobotProfile | None) -> Path:
     """The URDF to load for a robot: ``urdf`` itself, or for ``wheel_radius`` a variant
-    (cached in the temp folder) with wheels of the true radius and the casters moved up
+    (cached in the temp folder) with wheels of the true radius and the caster moved up
     or down by the radius change."""
     if profile is None or profile.profile != "wheel_radius":
         return urdf
