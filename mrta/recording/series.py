@@ -108,7 +108,7 @@ def write_events(b: RecordingBuffer, out: Flush) -> None:
             continue
         w, adj = a.winner, a.adjusted_bids
         # the runner-up: lowest adjusted bid of another robot (ties: lowest id)
-        nxt = next((p for p in sorted(zip(adj.values(), adj.keys())) if p[1] != w), None)
+        nxt = min(((v, k) for k, v in adj.items() if k != w), default=None)
         runner = f", next R{nxt[1]} {nxt[0]:.0f} s" if nxt else ", sole bidder"
         rows.append((a.time, len(rows), "INFO",
                      f"{re}T{a.task.task_id} -> R{w}: {adj[w]:.0f} s "
