@@ -20,6 +20,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
+import pyarrow as pa
 import rerun as rr
 from rerun import bindings
 
@@ -40,16 +41,53 @@ def _built(application_id: str, spec: L.LayoutSpec) -> list[Any]:
     key = (application_id, spec)
     if key not in _CHUNKS:
         from rerun.blueprint.api import create_in_memory_blueprint
-        from rerun.chunk import RrdReader
 
-        mem = create_in_memory_blueprint(application_id=application_id,
-                                         blueprint=L.episode_blueprint(spec))
-        with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / "layout.rbl"
-            path.write_bytes(mem.storage.concat_as_bytes())
-            reader = RrdReader(str(path))
-            _CHUNKS[key] = list(reader.stream(store=reader.blueprints()[0]).to_chunks())
+        _CHUNKS[key] = _compact(_sdk_chunks(create_in_memory_blueprint(
+            application_id=application_id, blueprint=L.episode_blueprint(spec))))
     return _CHUNKS[key]
+
+
+def _sdk_chunks(mem: Any) -> list[Any]:
+    """The chunks of the blueprint store of an in-memory recording, as the SDK logged them."""
+    from rerun.chunk import RrdReader
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "layout.rbl"
+        path.write_bytes(mem.storage.concat_as_bytes())
+        reader = RrdReader(str(path))
+        return list(reader.stream(store=reader.blueprints()[0]).to_chunks())
+
+
+def _compact(chunks: list[Any]) -> list[Any]:
+    """The blueprint's chunks without their ``log_time`` index (the viewer orders a
+    blueprint by its ``blueprint`` timeline) and with the one-row chunks of one entity
+    merged into one row (the SDK logs each archetype of a view's defaults separately):
+    fewer and smaller chunks, the same layout. rerun's file sink spends ~0.1 ms of CPU per
+    chunk, and the blueprint is most of a kinematic recording's chunks."""
+    from rerun.chunk import Chunk
+
+    merged: dict[str, pa.RecordBatch] = {}
+    for chunk in chunks:
+        batch = chunk.to_record_batch()
+        if "log_time" in batch.schema.names:
+            batch = batch.remove_column(batch.schema.get_field_index("log_time"))
+        first = merged.get(chunk.entity_path)
+        if first is None:
+            merged[chunk.entity_path] = batch
+        elif first.num_rows == 1 and batch.num_rows == 1 and not (
+                set(first.schema.names) & _data_columns(batch)):
+            for f in batch.schema:
+                if f.name in _data_columns(batch):
+                    first = first.append_column(f, batch.column(f.name))
+            merged[chunk.entity_path] = first
+        else:  # pragma: no cover - not in the layouts built here
+            return chunks
+    return [c for b in merged.values() for c in Chunk.from_record_batch(b)]
+
+
+def _data_columns(batch: pa.RecordBatch) -> set[str]:
+    return {f.name for f in batch.schema
+            if f.metadata is not None and f.metadata.get(b"rerun:kind") == b"data"}
 
 
 def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
