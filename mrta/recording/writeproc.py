@@ -10,8 +10,10 @@ fork: rerun runs its own threads, a forked copy of them would be dead; not
 multiprocessing's spawn either, which re-runs the parent's main script), once per parent
 process (a forked child starts its own), in its own process group (Ctrl-C in the
 terminal reaches only the parent, which then finalises its files; the session, and with
-it the scheduler's autogroup, stays the parent's), and is shut down at exit after
-every outstanding file is complete; it also ends when the parent dies (end of its pipe).
+it the scheduler's autogroup, stays the parent's), at a lower priority than the parent
+(``WRITER_NICE``: the episode is never held up by its own recording), and is shut down
+at exit after every outstanding file is complete; it also ends when the parent dies
+(end of its pipe).
 
 :func:`submit` returns a :class:`Ticket`; :func:`finish` waits for it (the file is
 complete when it returns) and :func:`detach` leaves it to :func:`drain`, which waits for
@@ -46,6 +48,12 @@ POLL_S = 0.2  # s between checks that the writer is alive while waiting
 STALL_S = 300.0  # s without any answer while files are pending: the writer is stuck
 PIPE_BYTES = 1 << 20  # job pipe buffer (Linux): a few episodes queue without blocking
 GC_EVERY = 16  # files between two garbage collections in the writer
+#: the writer's niceness above its parent's: where the writer's four threads (its own,
+#: rerun's batcher, forwarder and file writer) and the episode share a core, the episode
+#: runs first and the writer takes what is left (measured: the episode then waits ~0 ms
+#: instead of 1-4 ms per recorded kinematic episode); when the parent waits for its
+#: files (``drain``), the writer has every core to itself anyway
+WRITER_NICE = 10
 _READY = -1  # job id of the writer's "started" message
 
 
@@ -351,6 +359,10 @@ def serve(job_fd: int, answer_fd: int) -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent finalises its files on Ctrl-C
+    try:
+        os.nice(WRITER_NICE)  # rerun's threads, started later, inherit it
+    except OSError:  # pragma: no cover - not allowed here: run at the parent's priority
+        pass
     logging.basicConfig(level=logging.WARNING, format="mrta recording writer: %(levelname)s "
                         "%(name)s: %(message)s")
     # what a job unpickles, imported before the first job

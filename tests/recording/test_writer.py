@@ -198,3 +198,16 @@ def test_forked_child_starts_its_own_writer(cfg, team, learned, tmp_path):
     assert writeproc.writer_pid() == parent_writer
     assert read_rrd(tmp_path / "child.rrd")[L.EVENTS]["rows"] > 0
     record(cfg, team, learned, tmp_path / "parent.rrd")  # the parent's writer still answers
+
+
+def test_writer_runs_below_the_episode_s_priority(cfg, team, learned, tmp_path):
+    """The writer and every thread of it (rerun's included) run ``WRITER_NICE`` above the
+    episode's process, so that the episode is not held up where they share a core."""
+    record(cfg, team, learned, tmp_path / "nice.rrd")  # rerun's threads exist by now
+    pid = writeproc.writer_pid()
+    assert pid is not None
+    mine = os.getpriority(os.PRIO_PROCESS, 0)
+    threads = list((Path("/proc") / str(pid) / "task").iterdir())
+    assert len(threads) > 1
+    for task in threads:
+        assert os.getpriority(os.PRIO_PROCESS, int(task.name)) == min(19, mine + writeproc.WRITER_NICE)
