@@ -60,6 +60,33 @@ class RecordingBuffer:
     y m, yaw rad); None: the poses are the buffered samples ``pose_t`` / ``poses``"""
     sample_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     sample_p: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    task_table: np.ndarray | None = None
+    """(k, 3) task id, x m, y m of every task when ``start.tasks`` was left out (the
+    writer process's copy: an array pickles ~20x faster than k Task tuples)"""
+
+    def tasks_xy(self) -> tuple[np.ndarray, np.ndarray]:
+        """The episode's task ids (k,) and positions (k, 2) m, in the order of ``start.tasks``
+        (or of ``task_table``)."""
+        assert self.start is not None
+        if self.task_table is not None:
+            return self.task_table[:, 0].astype(np.int64), self.task_table[:, 1:3]
+        tasks = self.start.tasks
+        return (np.array([t.task_id for t in tasks], dtype=np.int64),
+                np.array([(t.x, t.y) for t in tasks], dtype=np.float64).reshape(-1, 2))
+
+    def without_tasks(self) -> RecordingBuffer:
+        """A copy whose tasks are ``task_table`` instead of ``start.tasks``."""
+        if self.start is None or self.task_table is not None:
+            return self
+        ids, xy = self.tasks_xy()
+        return replace(self, start=replace(self.start, tasks=()),
+                       task_table=np.column_stack([ids.astype(np.float64), xy]))
+
+    @property
+    def n_tasks(self) -> int:
+        """Number of tasks of the episode."""
+        assert self.start is not None
+        return len(self.task_table) if self.task_table is not None else len(self.start.tasks)
 
     def take_samples(self) -> None:
         """Set ``sample_t`` (m,) s and ``sample_p`` (m, n, 3) for a write: the keyframes of

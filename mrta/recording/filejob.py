@@ -31,10 +31,12 @@ log = logging.getLogger(__name__)
 #: the writers in the order they send (the episode card first)
 PARTS = series.PARTS[:1] + writers.PARTS + series.PARTS[1:]
 #: the writers the episode's process runs for the writer process (into a Capture: they
-#: send only through ``send_rows``), chosen so that both processes need about the same
-#: CPU time; the writer process runs the others (the card and the scene log archetypes)
+#: send only through ``send_rows``): those that read the episode's records (auctions,
+#: completions, queues), which would pickle slowly. The writer process runs the others
+#: (the card and the scene log archetypes; the poses are sampled there): it runs at a
+#: lower priority beside the episodes, which it should hold up as little as possible
 PREPARED = tuple(p for p in PARTS if p.__name__ in
-                 ("write_poses", "write_metrics", "write_speeds", "write_events"))
+                 ("write_metrics", "write_speeds", "write_events"))
 HERE = tuple(p for p in PARTS if p not in PREPARED)
 
 
@@ -53,11 +55,13 @@ def new_stream(application_id: str, recording_id: str, name: str) -> rr.Recordin
     return rec
 
 
-def write_parts(buf: RecordingBuffer, out: Flush, parts: Sequence[Part] = PARTS) -> list[str]:
+def write_parts(buf: RecordingBuffer, out: Flush, parts: Sequence[Part] = PARTS,
+                sample: bool = True) -> list[str]:
     """Run the writers ``parts`` on ``buf`` for the flush ``out`` (pose samples taken
-    first); a failing writer is logged and skipped, so that the file is still finalised.
-    Returns the failures as one-line messages."""
-    buf.take_samples()
+    first, unless not ``sample``); a failing writer is logged and skipped, so that the file
+    is still finalised. Returns the failures as one-line messages."""
+    if sample:
+        buf.take_samples()
     failed: list[str] = []
     for part in parts:
         try:
@@ -87,20 +91,19 @@ def prepare(path: str, application_id: str, recording_id: str, spec: LayoutSpec,
             buf: RecordingBuffer) -> FileJob:
     """The job of a finished episode, its ``PREPARED`` writers run here (into a
     :class:`~mrta.recording.rows.Capture`): the writer process then only sends their rows,
-    and receives no more of the buffer than the card and the scene need."""
-    b = buf.sampled()
+    and receives no more of the buffer than the card, the scene, the poses and the task
+    markers need (kinematic: the motion keyframes, which the writer samples; otherwise the
+    pose samples as two arrays; the tasks as a table)."""
+    b = replace(buf, pose_t=[], poses=[]) if buf.trace is not None else buf.sampled()
     if b.start is None:
         return FileJob(path, application_id, recording_id, spec, b)
     cap = Capture()
-    write_parts(b, Flush(cap, -np.inf, np.inf, False), PREPARED)  # type: ignore[arg-type]
+    write_parts(b, Flush(cap, -np.inf, np.inf, False), PREPARED,  # type: ignore[arg-type]
+                sample=False)
     res = b.result
-    # what the card, the scene and the task markers still read (the samples: only the
-    # red crosses of failed robots)
     slim = replace(b, auctions=[], completions=[], theta=[], queue=[], speed_t=[], speeds=[],
                    result=None if res is None else replace(res, completions=[], assignments={}))
-    if not b.failures:
-        slim.sample_t, slim.sample_p = np.zeros(0), np.zeros((0, 0, 3))
-    return FileJob(path, application_id, recording_id, spec, slim, cap.calls)
+    return FileJob(path, application_id, recording_id, spec, slim.without_tasks(), cap.calls)
 
 
 def start_file(job: FileJob) -> tuple[rr.RecordingStream, list[str]]:

@@ -141,7 +141,7 @@ def episode_markdown(b: RecordingBuffer) -> str:
     comm = "unlimited" if st.comm_range is None else f"{st.comm_range:g} m"
     extra = "".join(f" · {k} {v}" for k, v in b.settings.items())
     lines = [f"**{b.name}**", "",
-             f"seed {b.seed}{extra} · {n} robots · {len(st.tasks)} tasks · arena "
+             f"seed {b.seed}{extra} · {n} robots · {b.n_tasks} tasks · arena "
              f"{st.arena_size:g} m · comm {comm}", ""]
     th0 = b.thetas0 if b.thetas0 is not None else np.ones(n)
     lines += ["| | " + " | ".join(L.robot_names(n)) + " |", "|---" * (n + 1) + "|",

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from itertools import chain
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -142,10 +143,12 @@ def write_poses(b: RecordingBuffer, out: Flush) -> None:
     assert st is not None
     size = L.marker_length(float(st.arena_size), float(st.robot_radius))
     flat = p.reshape(-1, 3)
-    yaw = flat[:, 2]
-    vec = np.column_stack([size * np.cos(yaw), size * np.sin(yaw), np.zeros_like(yaw)])
-    origin = np.column_stack([flat[:, 0], flat[:, 1], np.full(len(flat), 0.2)]) - 0.5 * vec
-    send_rows(out, L.ROBOTS, rr.Arrows3D, t, [n] * m, origins=origin, vectors=vec)
+    dx, dy = size * np.cos(flat[:, 2]), size * np.sin(flat[:, 2])
+    vec = np.zeros((len(flat), 3), dtype=np.float32)  # float32: what rerun stores
+    vec[:, 0], vec[:, 1] = dx, dy
+    origin = np.empty((len(flat), 3), dtype=np.float32)  # centred on the robot, z 0.2 m
+    origin[:, 0], origin[:, 1], origin[:, 2] = flat[:, 0] - 0.5 * dx, flat[:, 1] - 0.5 * dy, 0.2
+    send_rows(out, L.ROBOTS, rr.Arrows3D, t, np.full(m, n), origins=origin, vectors=vec)
     k = b.trail_every
     if m > k:
         ground = p[::k, :, :].copy()
@@ -162,14 +165,15 @@ def write_tasks(b: RecordingBuffer, out: Flush) -> None:
     (the map shows the last ``L.DONE_S`` s); tasks nobody could take as persistent crosses."""
     st = b.start
     assert st is not None
-    if not st.tasks:
+    if not b.n_tasks:
         return
-    ids = np.array([t.task_id for t in st.tasks])
+    ids, xy = b.tasks_xy()
     order = np.argsort(ids)
     ids = ids[order]
-    xyz = np.array([[t.x, t.y, 0.05] for t in st.tasks], dtype=np.float64).reshape(-1, 3)[order]
+    xyz = np.column_stack([xy[order], np.full(len(ids), 0.05)])
     big = 1e18
-    ev = np.asarray(b.task_events, dtype=np.float64).reshape(-1, 4)  # (t, task, code, robot)
+    ev = np.fromiter(chain.from_iterable(b.task_events), dtype=np.float64,  # (t, task,
+                     count=4 * len(b.task_events)).reshape(-1, 4)  # code, robot)
     j = np.searchsorted(ids, ev[:, 1].astype(np.int64))
     code, order_ = ev[:, 2].astype(np.int64), np.arange(len(ev))
     announced = np.full(len(ids), big)
@@ -193,9 +197,11 @@ def write_tasks(b: RecordingBuffer, out: Flush) -> None:
     np.add.at(per_row, first, 1)
     np.add.at(per_row, last, -1)
     per_row = np.cumsum(per_row)[:-1]  # open tasks in each snapshot
-    vis = (np.arange(len(times))[:, None] >= first[None, :]) & \
-        (np.arange(len(times))[:, None] < last[None, :])
-    rows, cols = np.divmod(np.flatnonzero(vis), len(ids))  # row-major: by row, then task id
+    span = np.maximum(last - first, 0)  # rows in which each task is shown
+    cols = np.repeat(np.arange(len(ids)), span)
+    rows = np.arange(len(cols)) - np.repeat(np.cumsum(span) - span - first, span)
+    by_row = np.lexsort((cols, rows))  # row-major: by row, then task id
+    rows, cols = rows[by_row], cols[by_row]
     is_assigned = times[rows] >= assigned[cols]
     # labels: "T12" (announced) for task j at j, "T12>R3" (assigned; the last winner) at m + j
     plain = [f"T{k}" for k in ids.tolist()]
