@@ -25,7 +25,7 @@ _VEC3 = rr.components.Position3DBatch._ARROW_DATATYPE
 #: archetype field -> how its flat values are stored
 _KIND = {"positions": "vec3", "origins": "vec3", "vectors": "vec3", "colors": "color",
          "radii": "f32", "scalars": "f64", "labels": "str", "text": "str", "level": "str",
-         "strips": "arrow"}
+         "strips": "arrow", "media_type": "str"}
 
 
 def tcol(times: Sequence[float] | np.ndarray) -> list[rr.TimeColumn]:
@@ -87,6 +87,13 @@ class _Batch:
 
     def as_arrow_array(self) -> pa.Array:
         return self.array
+
+
+def log_static(rec: rr.RecordingStream, path: str, archetype: Any, **fields: Any) -> None:
+    """Log one static row of ``archetype`` at ``path``: fields as in :func:`send_rows` (one
+    row's instances), converted here without building the archetype object."""
+    rec.log(path, [_Batch(_descriptor(archetype, k), _arrow(_KIND[k], v))
+                   for k, v in fields.items()], static=True)
 
 
 class Capture:

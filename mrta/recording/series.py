@@ -13,7 +13,7 @@ import numpy as np
 import rerun as rr
 
 from mrta.recording import layout as L
-from mrta.recording.rows import send_rows
+from mrta.recording.rows import log_static, send_rows
 
 if TYPE_CHECKING:  # pragma: no cover
     from mrta.recording.buffer import Flush, RecordingBuffer
@@ -164,8 +164,8 @@ def episode_markdown(b: RecordingBuffer) -> str:
 def write_episode(b: RecordingBuffer, out: Flush) -> None:
     if out.styled and not out.final:
         return
-    out.rec.log(L.EPISODE, rr.TextDocument(episode_markdown(b), media_type="text/markdown"),
-              static=True)
+    log_static(out.rec, L.EPISODE, rr.TextDocument, text=[episode_markdown(b)],
+               media_type=["text/markdown"])
 
 
 

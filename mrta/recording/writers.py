@@ -6,6 +6,7 @@ calls (whole arrays, no per-row Python loop over samples). Units: m, rad, s.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -80,6 +81,13 @@ def write_shapes(rec: rr.RecordingStream, path: str, shapes: Sequence[Box | Cyli
             lengths=[c.height for c in cyls], colors=[colour], fill_mode="solid"), static=True)
 
 
+@functools.cache
+def _arena_outline(s: float) -> rr.LineStrips3D:
+    """The outline of the ``s``-metre arena (built once per size: the same in every file)."""
+    outline = np.array([[0, 0, 0], [s, 0, 0], [s, s, 0], [0, s, 0], [0, 0, 0]], dtype=np.float64)
+    return rr.LineStrips3D([outline], colors=[(150, 150, 150)], radii=[-1.0])
+
+
 def write_scene(b: RecordingBuffer, out: Flush) -> None:
     """Static arena outline, walls and obstacles; robot colours and labels (grey and
     ``R2 FAILED`` from a robot's failure on, plus a red cross where it stopped)."""
@@ -92,9 +100,7 @@ def write_scene(b: RecordingBuffer, out: Flush) -> None:
     cols = np.array([L.robot_colour(i, n) for i in range(n)], dtype=np.uint8)
     names = L.robot_names(n)
     if not out.styled:
-        outline = np.array([[0, 0, 0], [s, 0, 0], [s, s, 0], [0, s, 0], [0, 0, 0]], dtype=np.float64)
-        rec.log(L.ARENA, rr.LineStrips3D([outline], colors=[(150, 150, 150)], radii=[-1.0]),
-                static=True)
+        rec.log(L.ARENA, _arena_outline(s), static=True)
         if b.walls:
             write_shapes(rec, L.WALLS, b.walls, (130, 130, 130))
         shapes = [*b.obstacles, *obstacle_shapes(st.obstacles)]
