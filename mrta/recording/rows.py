@@ -92,8 +92,8 @@ class _Batch:
 def log_static(rec: rr.RecordingStream, path: str, archetype: Any, **fields: Any) -> None:
     """Log one static row of ``archetype`` at ``path``: fields as in :func:`send_rows` (one
     row's instances), converted here without building the archetype object."""
-    rec.log(path, [_Batch(_descriptor(archetype, k), _arrow(_KIND[k], v))
-                   for k, v in fields.items()], static=True)
+    rec.log(path, [rr.DescribedComponentBatch(_Batch(d, _arrow(_KIND[k], v)), d)
+                   for k, v in fields.items() for d in [_descriptor(archetype, k)]], static=True)
 
 
 class Capture:
