@@ -55,6 +55,43 @@ def test_writer_process_writes_what_the_process_itself_writes(cfg, team, learned
     assert cmp.returncode == 0, cmp.stderr[-2000:]
 
 
+@pytest.mark.slow
+def test_writer_process_writes_physics_like_the_process_itself(tmp_path):
+    """Physics (pose samples, wheel speeds, walls): the writer process's file has the
+    content of the in-process one."""
+    from mrta.config import load_config, replace
+    from mrta.experiment.protocol import Cell, cell_team, learning_phase
+
+    path = tmp_path / "p.yaml"
+    path.write_text("name: p\nbackend: physics\narena:\n  size: 12.0\n  walls: true\nteam:\n"
+                    "  n_robots: 2\ntasks:\n  per_robot: 2\nlearning:\n  learning_auctions: 4\n"
+                    "experiment:\n  n_poor: [1]\n",
+                    encoding="utf-8")
+    cfg = load_config(path)
+    cell = Cell(2.0, 1)
+    team = cell_team(cfg, cell)
+    learned = learning_phase(replace(cfg, backend="kinematic"), cell)
+    files = {}
+    for writer in (False, True):
+        backend = make_backend(cfg.backend, cfg)
+        files[writer] = tmp_path / f"{writer}.rrd"
+        rec = episode_recorder(cfg, cell, "policy_learner", 0, backend, learned,
+                               path=files[writer], writer=writer)
+        try:
+            evaluation_run(cfg, cell, team, learned, "policy_learner", 0, backend, [rec])
+        finally:
+            backend.close()
+            rec.close()
+        assert rec.via_writer is writer
+    da, db = read_rrd(files[False]), read_rrd(files[True])
+    assert set(da) == set(db) and L.speed_path(1) in db and L.WALLS + "/boxes" in db
+    assert len(db[L.ROBOTS]["time"]) > 10  # pose samples, not just the first row
+    for k in da:
+        assert da[k]["columns"] == db[k]["columns"], k
+        assert da[k]["static_columns"] == db[k]["static_columns"], k
+    assert blueprint_rows(files[False]) == blueprint_rows(files[True])
+
+
 def test_one_core_writes_in_process(cfg, team, learned, tmp_path, monkeypatch):
     monkeypatch.setattr(writeproc, "cores", lambda: 1)
     rec = record(cfg, team, learned, tmp_path / "one.rrd", wait=False)
