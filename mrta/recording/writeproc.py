@@ -11,7 +11,7 @@ multiprocessing's spawn either, which re-runs the parent's main script), once pe
 process (a forked child starts its own), in its own process group (Ctrl-C in the
 terminal reaches only the parent, which then finalises its files; the session, and with
 it the scheduler's autogroup, stays the parent's), at a lower priority than the parent
-(``WRITER_NICE``: the episode is never held up by its own recording), and is shut down
+(``WRITER_NICE``: where the two share a core, the episode runs first), and is shut down
 at exit after every outstanding file is complete; it also ends when the parent dies
 (end of its pipe).
 
