@@ -57,12 +57,18 @@ def stop(proc: subprocess.Popen) -> None:
             proc.wait()
 
 
-def wait_for_data(path: Path, entity: str, timeout: float = HANG_GUARD) -> dict:
+def wait_for_data(path: Path, entity: str, timeout: float = HANG_GUARD,
+                  last_text: str | None = None) -> dict:
+    """What a running receiver has saved to ``path`` once ``entity`` is there (and, if
+    ``last_text`` is given, the auction log's last line starts with it: the final flush
+    sends the log last)."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
             data = read_rrd(path)
-            if entity in data:
+            log_rows = data.get(L.EVENTS, {}).get("columns", {}).get("TextLog:text", [])
+            if entity in data and (last_text is None or (
+                    log_rows and log_rows[-1][0].startswith(last_text))):
                 return data
         except Exception:  # noqa: BLE001 - file still being written
             pass
@@ -91,6 +97,8 @@ def test_connect_streams_to_a_running_receiver(tmp_path, capsys):
         assert main(["episode", str(cfg_path), "--mu", "2", "--poor", "1", "--strategy", "naive",
                      "--connect", f"127.0.0.1:{port}", "--record", str(tmp_path / "f.rrd")]) == 0
         doc = json.loads(capsys.readouterr().out)
+        # the stream is sent when main returns, but the receiver may still be saving it
+        wait_for_data(saved, L.EPISODE, last_text="episode end")
     finally:
         stop(proc)  # the receiver finishes its .rrd on Ctrl-C: read it once, whole
     data = read_rrd(saved)

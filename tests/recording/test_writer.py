@@ -244,7 +244,11 @@ def test_writer_runs_below_the_episode_s_priority(cfg, team, learned, tmp_path):
     pid = writeproc.writer_pid()
     assert pid is not None
     mine = os.getpriority(os.PRIO_PROCESS, 0)
-    threads = list((Path("/proc") / str(pid) / "task").iterdir())
-    assert len(threads) > 1
-    for task in threads:
-        assert os.getpriority(os.PRIO_PROCESS, int(task.name)) == min(19, mine + writeproc.WRITER_NICE)
+    seen = {}
+    for task in (Path("/proc") / str(pid) / "task").iterdir():
+        try:
+            seen[int(task.name)] = os.getpriority(os.PRIO_PROCESS, int(task.name))
+        except ProcessLookupError:  # a thread of a finished file, gone since the listing
+            continue
+    assert len(seen) > 1
+    assert set(seen.values()) == {min(19, mine + writeproc.WRITER_NICE)}, seen
