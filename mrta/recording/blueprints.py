@@ -61,7 +61,8 @@ def _sdk_chunks(mem: Any) -> list[Any]:
 def _compact(chunks: list[Any]) -> list[Any]:
     """The blueprint's chunks without their ``log_time`` index (the viewer orders a
     blueprint by its ``blueprint`` timeline) and with the one-row chunks of one entity
-    merged into one row (the SDK logs each archetype of a view's defaults separately):
+    merged into one row when they share their ``blueprint`` time (the SDK logs each
+    archetype of a view's defaults separately, all at time 0):
     fewer and smaller chunks, the same layout. rerun's file sink spends ~0.1 ms of CPU per
     chunk, and the blueprint is most of a kinematic recording's chunks."""
     from rerun.chunk import Chunk
@@ -74,15 +75,23 @@ def _compact(chunks: list[Any]) -> list[Any]:
         first = merged.get(chunk.entity_path)
         if first is None:
             merged[chunk.entity_path] = batch
-        elif first.num_rows == 1 and batch.num_rows == 1 and not (
-                set(first.schema.names) & _data_columns(batch)):
+        elif (first.num_rows == 1 and batch.num_rows == 1
+              and not set(first.schema.names) & _data_columns(batch)
+              and _blueprint_time(first).equals(_blueprint_time(batch))):
             for f in batch.schema:
                 if f.name in _data_columns(batch):
                     first = first.append_column(f, batch.column(f.name))
             merged[chunk.entity_path] = first
-        else:  # pragma: no cover - not in the layouts built here
+        else:  # pragma: no cover - not in the layouts built here: keep the SDK's chunks
             return chunks
     return [c for b in merged.values() for c in Chunk.from_record_batch(b)]
+
+
+def _blueprint_time(batch: pa.RecordBatch) -> pa.Array:
+    """The batch's ``blueprint`` index column (one null if it has none)."""
+    if "blueprint" in batch.schema.names:
+        return batch.column("blueprint")
+    return pa.array([None])
 
 
 def _data_columns(batch: pa.RecordBatch) -> set[str]:

@@ -75,7 +75,8 @@ class RecordingBuffer:
                 np.array([(t.x, t.y) for t in tasks], dtype=np.float64).reshape(-1, 2))
 
     def without_tasks(self) -> RecordingBuffer:
-        """A copy whose tasks are ``task_table`` instead of ``start.tasks``."""
+        """A copy whose tasks are ``task_table`` instead of ``start.tasks`` (this buffer
+        itself if it has no start or already a table)."""
         if self.start is None or self.task_table is not None:
             return self
         ids, xy = self.tasks_xy()
@@ -112,7 +113,7 @@ class RecordingBuffer:
 
     def sampled(self) -> RecordingBuffer:
         """A copy holding the pose samples instead of the keyframes / poses they come from
-        (what the writer process needs; the lists are shared, not copied)."""
+        (what the writer process receives on physics; the lists are shared, not copied)."""
         self.take_samples()
         return replace(self, trace=None, pose_t=[], poses=[])
 

@@ -305,7 +305,7 @@ class RerunRecorder(EpisodeObserver):
             assert self.path is not None
             if self.buf.task_events:
                 self.buf.last_time = max(self.buf.last_time, self.buf.task_events[-1][0])
-            self._take_trace()  # sampled and prepared here: the writer is the busier one
+            self._take_trace()  # the keyframes go to the writer, which samples them
             self._ticket = writeproc.submit(prepare(str(self.path), *self._ids, self.spec,
                                                     self.buf))
             return

@@ -171,7 +171,7 @@ def write_tasks(b: RecordingBuffer, out: Flush) -> None:
     (the map shows the last ``L.DONE_S`` s); tasks nobody could take as persistent crosses."""
     st = b.start
     assert st is not None
-    if not b.n_tasks:
+    if not b.n_tasks or not b.task_events:  # (a live flush before the first announcement)
         return
     ids, xy = b.tasks_xy()
     order = np.argsort(ids)

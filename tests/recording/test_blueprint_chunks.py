@@ -47,3 +47,22 @@ def test_recordings_use_the_compacted_blueprint():
     entities = [c.entity_path for c in chunks]
     assert len(entities) == len(set(entities))
     assert all("log_time" not in c.timeline_names for c in chunks)
+
+
+def test_chunks_at_other_blueprint_times_are_not_merged():
+    """A second row of an entity logged at a later blueprint time keeps its time: the
+    SDK's chunks are kept as they are."""
+    import pyarrow as pa
+    from rerun.blueprint.api import create_in_memory_blueprint
+    from rerun.chunk import Chunk
+
+    spec = L.LayoutSpec(6, 50.0, False, 3000.0)
+    raw = blueprints._sdk_chunks(create_in_memory_blueprint(
+        application_id="test-app", blueprint=L.episode_blueprint(spec)))
+    paths = [c.entity_path for c in raw]
+    k = next(i for i, p in enumerate(paths) if paths.count(p) > 1 and paths.index(p) < i)
+    batch = raw[k].to_record_batch()
+    i = batch.schema.get_field_index("blueprint")
+    later = batch.set_column(i, batch.schema.field(i), pa.array([7], type=pa.int64()))
+    chunks = [*raw[:k], *Chunk.from_record_batch(later), *raw[k + 1:]]
+    assert blueprints._compact(chunks) is chunks

@@ -58,17 +58,16 @@ def stop(proc: subprocess.Popen) -> None:
 
 
 def wait_for_data(path: Path, entity: str, timeout: float = HANG_GUARD,
-                  last_text: str | None = None) -> dict:
+                  card_text: str | None = None) -> dict:
     """What a running receiver has saved to ``path`` once ``entity`` is there (and, if
-    ``last_text`` is given, the auction log's last line starts with it: the final flush
-    sends the log last)."""
+    ``card_text`` is given, the episode card holds it: the final card, which arrives after
+    the data rows)."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
             data = read_rrd(path)
-            log_rows = data.get(L.EVENTS, {}).get("columns", {}).get("TextLog:text", [])
-            if entity in data and (last_text is None or (
-                    log_rows and log_rows[-1][0].startswith(last_text))):
+            cards = data.get(L.EPISODE, {}).get("static_columns", {}).get("TextDocument:text")
+            if entity in data and (card_text is None or (cards and card_text in cards[0][0])):
                 return data
         except Exception:  # noqa: BLE001 - file still being written
             pass
@@ -98,7 +97,7 @@ def test_connect_streams_to_a_running_receiver(tmp_path, capsys):
                      "--connect", f"127.0.0.1:{port}", "--record", str(tmp_path / "f.rrd")]) == 0
         doc = json.loads(capsys.readouterr().out)
         # the stream is sent when main returns, but the receiver may still be saving it
-        wait_for_data(saved, L.EPISODE, last_text="episode end")
+        wait_for_data(saved, L.EPISODE, card_text=f"score {doc['score']:.5f}")
     finally:
         stop(proc)  # the receiver finishes its .rrd on Ctrl-C: read it once, whole
     data = read_rrd(saved)

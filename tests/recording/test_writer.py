@@ -90,6 +90,9 @@ def test_writer_process_writes_physics_like_the_process_itself(tmp_path):
         assert da[k]["columns"] == db[k]["columns"], k
         assert da[k]["static_columns"] == db[k]["static_columns"], k
     assert blueprint_rows(files[False]) == blueprint_rows(files[True])
+    cmp = subprocess.run([rerun_cli(), "rrd", "compare", "--unordered", str(files[False]),
+                          str(files[True])], capture_output=True, text=True, timeout=60)
+    assert cmp.returncode == 0, cmp.stderr[-2000:]
 
 
 def test_one_core_writes_in_process(cfg, team, learned, tmp_path, monkeypatch):
@@ -240,10 +243,12 @@ def test_forked_child_starts_its_own_writer(cfg, team, learned, tmp_path):
 def test_writer_runs_below_the_episode_s_priority(cfg, team, learned, tmp_path):
     """The writer and every thread of it (rerun's included) run ``WRITER_NICE`` above the
     episode's process, so that the episode is not held up where they share a core."""
-    record(cfg, team, learned, tmp_path / "nice.rrd")  # rerun's threads exist by now
+    mine = os.getpriority(os.PRIO_PROCESS, 0)
+    if mine >= 19 or writeproc.cores() < 2:
+        pytest.skip("no niceness above this process's, or no writer process on one core")
+    record(cfg, team, learned, tmp_path / "nice.rrd")  # the writer and its threads run
     pid = writeproc.writer_pid()
     assert pid is not None
-    mine = os.getpriority(os.PRIO_PROCESS, 0)
     seen = {}
     for task in (Path("/proc") / str(pid) / "task").iterdir():
         try:
