@@ -99,16 +99,35 @@ def _data_columns(batch: pa.RecordBatch) -> set[str]:
             if f.metadata is not None and f.metadata.get(b"rerun:kind") == b"data"}
 
 
+_STREAMS: dict[tuple[int, str], rr.RecordingStream] = {}
+
+
+def _blueprint_stream(application_id: str) -> rr.RecordingStream:
+    """This process's blueprint stream of ``application_id`` (call with ``_LOCK`` held).
+    One per process: rerun keeps every blueprint stream's threads (batcher, forwarder)
+    alive until the process ends, so one stream per recording piled up ~2 threads per
+    file in the writer process."""
+    key = (os.getpid(), application_id)  # a forked child makes its own
+    if key not in _STREAMS:
+        _STREAMS[key] = rr.RecordingStream._from_native(bindings.new_blueprint(
+            application_id=application_id, make_default=False, make_thread_default=False,
+            default_enabled=True))
+    return _STREAMS[key]
+
+
 def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
-    """Send the layout of ``spec`` as the default (and active) blueprint of ``rec``."""
+    """Send the layout of ``spec`` as the default (and active) blueprint of ``rec``: the
+    cached chunks through a new memory sink of the process's blueprint stream (a new sink
+    receives the blueprint store's info again, so every recording gets the whole store)."""
     app = rr.get_application_id(recording=rec) or "mrta"
     try:
-        stream = rr.RecordingStream._from_native(bindings.new_blueprint(
-            application_id=app, make_default=False, make_thread_default=False,
-            default_enabled=True))
-        stream.send_chunks(_chunks(app, spec))
-        bindings.send_blueprint(stream.memory_recording().storage, True, True,
-                                recording=rec.to_native())
+        with _LOCK:
+            stream = _blueprint_stream(app)
+            mem = stream.memory_recording()
+            stream.send_chunks(_built(app, spec))
+            stream.flush()
+            storage = mem.storage
+        bindings.send_blueprint(storage, True, True, recording=rec.to_native())
     except Exception:  # pragma: no cover - only if the SDK internals change
         log.debug("cached blueprint failed; sending it the slow way", exc_info=True)
         rec.send_blueprint(L.episode_blueprint(spec), make_active=True, make_default=True)
@@ -117,9 +136,8 @@ def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
 def send_layout(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
     """:func:`cached_blueprint`, logging a failure (the data is still worth writing).
 
-    A new blueprint stream per recording: a stream kept for several recordings sends its
-    store's creation message with the first one only, and a viewer receiving a later one
-    live gets no layout (seen in the ``--spawn`` test)."""
+    Every recording gets the whole blueprint store, its creation message included: a
+    viewer receiving a later recording live still gets the layout (the ``--spawn`` test)."""
     try:
         cached_blueprint(rec, spec)
     except Exception:  # pragma: no cover - a recording without layout still holds its data

@@ -47,7 +47,7 @@ log = logging.getLogger(__name__)
 POLL_S = 0.2  # s between checks that the writer is alive while waiting
 STALL_S = 300.0  # s without any answer while files are pending: the writer is stuck
 PIPE_BYTES = 1 << 20  # job pipe buffer (Linux): a few episodes queue without blocking
-GC_EVERY = 16  # files between two garbage collections in the writer
+GC_EVERY = 16  # files between two garbage collections (and rerun clean-ups) in the writer
 #: the writer's niceness above its parent's: where the writer's four threads (its own,
 #: rerun's batcher, forwarder and file writer) and the episode share a core, the episode
 #: runs first and the writer takes what is left (measured: the episode then waits ~0 ms
@@ -366,6 +366,8 @@ def serve(job_fd: int, answer_fd: int) -> None:
     logging.basicConfig(level=logging.WARNING, format="mrta recording writer: %(levelname)s "
                         "%(name)s: %(message)s")
     # what a job unpickles, imported before the first job
+    from rerun import bindings as rr_bindings
+
     import mrta.records  # noqa: F401
     import mrta.world.obstacles  # noqa: F401
     from mrta.recording import filejob
@@ -424,5 +426,8 @@ def serve(job_fd: int, answer_fd: int) -> None:
         done += 1
         if done % GC_EVERY == 0:
             gc.collect()
+            # rerun keeps a closed stream's threads (batcher, forwarder: ~4 per file, with
+            # the blueprint's stream) until its orphans are cleaned up, as rr.init does
+            rr_bindings.flush_and_cleanup_orphaned_recordings()
     finishing.put(None)
     thread.join()

@@ -257,3 +257,19 @@ def test_writer_runs_below_the_episode_s_priority(cfg, team, learned, tmp_path):
             continue
     assert len(seen) > 1
     assert set(seen.values()) == {min(19, mine + writeproc.WRITER_NICE)}, seen
+
+
+def test_writer_threads_stay_bounded_over_many_files(cfg, team, learned, tmp_path):
+    """rerun keeps each closed stream's threads until its orphans are cleaned up: the
+    writer cleans up every ``GC_EVERY`` files, so a long batch does not pile up threads
+    (~4 per file otherwise)."""
+    if writeproc.cores() < 2:
+        pytest.skip("no writer process on one core")
+    n = 3 * writeproc.GC_EVERY
+    for k in range(n):
+        record(cfg, team, learned, tmp_path / f"many_{k}.rrd", run=k % 3, wait=False)
+    assert drain() == n
+    pid = writeproc.writer_pid()
+    assert pid is not None
+    threads = len(list((Path("/proc") / str(pid) / "task").iterdir()))
+    assert threads < 2 * n, threads  # without the clean-up: > 4 per file
