@@ -426,8 +426,8 @@ def serve(job_fd: int, answer_fd: int) -> None:
         done += 1
         if done % GC_EVERY == 0:
             gc.collect()
-            # rerun keeps a closed stream's threads (batcher, forwarder: ~4 per file, with
-            # the blueprint's stream) until its orphans are cleaned up, as rr.init does
+            # rerun keeps a closed stream's threads (its batcher and forwarder: 2 per file)
+            # until its orphaned streams are cleaned up, as rr.init does
             rr_bindings.flush_and_cleanup_orphaned_recordings()
     finishing.put(None)
     thread.join()
