@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import rerun as rr
+from rerun import bindings
 
 from mrta.config import Config
 from mrta.errors import MrtaError
@@ -125,6 +126,9 @@ class RerunRecorder(EpisodeObserver):
             self._check_path()
             writeproc.start()  # comes up while the episode runs
         else:
+            # rerun keeps the threads of closed streams until their orphans are cleaned
+            # up (as rr.init does): one clean-up per new stream bounds them
+            bindings.flush_and_cleanup_orphaned_recordings()
             self.rec = new_stream(application_id, rid, self.name)
             self._open_sinks(spawn, connect_url)
         self._lo = -np.inf  # sim time (s) written up to (live flushes)

@@ -273,3 +273,16 @@ def test_writer_threads_stay_bounded_over_many_files(cfg, team, learned, tmp_pat
     assert pid is not None
     threads = len(list((Path("/proc") / str(pid) / "task").iterdir()))
     assert threads < 2 * n, threads  # without the clean-up: > 4 per file
+
+
+def test_in_process_recordings_do_not_pile_up_threads(cfg, team, learned, tmp_path):
+    """Recorded in the episode's process (one core, live viewing): closed streams' threads
+    are cleaned up when the next recorder opens its stream."""
+    def threads() -> int:
+        return len(list(Path(f"/proc/{os.getpid()}/task").iterdir()))
+
+    record(cfg, team, learned, tmp_path / "first.rrd", writer=False)
+    before = threads()
+    for k in range(12):
+        record(cfg, team, learned, tmp_path / f"inproc_{k}.rrd", run=k % 3, writer=False)
+    assert threads() < before + 12, (before, threads())  # without: ~2 more per recording
