@@ -29,7 +29,7 @@ from mrta.recording import layout as L
 log = logging.getLogger(__name__)
 
 _CHUNKS: dict[tuple[str, L.LayoutSpec], list[Any]] = {}
-_LOCK = threading.Lock()
+_LOCK = threading.RLock()  # the cached chunks and the blueprint stream
 
 
 def _chunks(application_id: str, spec: L.LayoutSpec) -> list[Any]:
@@ -124,7 +124,7 @@ def cached_blueprint(rec: rr.RecordingStream, spec: L.LayoutSpec) -> None:
         with _LOCK:
             stream = _blueprint_stream(app)
             mem = stream.memory_recording()
-            stream.send_chunks(_built(app, spec))
+            stream.send_chunks(_chunks(app, spec))
             stream.flush()
             storage = mem.storage
         bindings.send_blueprint(storage, True, True, recording=rec.to_native())
