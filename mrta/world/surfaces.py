@@ -178,22 +178,40 @@ class Ground:
             return self._grid[i][j]
         return 0
 
-    def under(self, x: float, y: float, c: float, s: float, half: float,
-              ahead: float) -> tuple[int, int, int]:
-        """Indices into :attr:`surfaces` under (left wheel, right wheel, caster) of a robot
-        whose axle centre is at (x, y) m heading (cos, sin) = (c, s), its wheels ``half`` m
-        to each side and its caster ``ahead`` m in front: :meth:`index` of the three points
-        (one lookup when the centre's neighbourhood is one surface and the points lie
-        within one cell of the centre)."""
+    def flat_cell(self, x: float, y: float, half: float,
+                  ahead: float) -> tuple[int, int, int] | None:
+        """(row, column, surface index) of the raster cell of (x, y) m when that cell and
+        its 8 neighbours are one surface and a robot's wheels (``half`` m to each side)
+        and caster (``ahead`` m in front) lie within one cell of the centre: then every
+        pose with its centre in this cell, any heading, has that surface under all three
+        points. None otherwise (look the points up, :meth:`points`)."""
         if half < CELL and -CELL < ahead < CELL and x >= 0.0 and y >= 0.0:
             i, j = int(y / CELL), int(x / CELL)
             if i < self._n and j < self._n:
                 k = self._flat[i][j]
                 if k >= 0:
-                    return k, k, k
+                    return i, j, k
+        return None
+
+    def points(self, x: float, y: float, c: float, s: float, half: float,
+               ahead: float) -> tuple[int, int, int]:
+        """:meth:`index` of the left wheel, the right wheel and the caster of a robot whose
+        axle centre is at (x, y) m heading (cos, sin) = (c, s)."""
         index = self.index
         return (index(x - s * half, y + c * half), index(x + s * half, y - c * half),
                 index(x + c * ahead, y + s * ahead))
+
+    def under(self, x: float, y: float, c: float, s: float, half: float,
+              ahead: float) -> tuple[int, int, int]:
+        """Indices into :attr:`surfaces` under (left wheel, right wheel, caster) of a robot
+        whose axle centre is at (x, y) m heading (cos, sin) = (c, s), its wheels ``half`` m
+        to each side and its caster ``ahead`` m in front: :meth:`index` of the three points
+        (one lookup when :meth:`flat_cell` answers)."""
+        cell = self.flat_cell(x, y, half, ahead)
+        if cell is not None:
+            k = cell[2]
+            return k, k, k
+        return self.points(x, y, c, s, half, ahead)
 
     def share(self) -> dict[str, float]:
         """Fraction of the arena area under each surface name (from the raster)."""

@@ -2,16 +2,20 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
 import pybullet as p
 
-from mrta.config import ArenaConfig, PhysicsConfig, SurfacesConfig
+from mrta.config import ArenaConfig, OdometryConfig, PhysicsConfig, SurfacesConfig
+from mrta.estimator import wrap_angle
 from mrta.motion.base import MotionParams, Task, WorldSpec
 from mrta.motion.physics import PhysicsBackend
-from mrta.motion.physics.odometry import NORMALS_BLOCK, _Normals
-from mrta.world.surfaces import make_ground
+from mrta.motion.physics.backend import DRIVE
+from mrta.motion.physics.motor import DCMotor, LinearBattery, Thermal, WheelDrive
+from mrta.motion.physics.odometry import NORMALS_BLOCK, Odometry, _Normals
+from mrta.world.surfaces import CELL, make_ground
 
 
 def test_block_drawn_normals_are_the_generators_sequence() -> None:
@@ -23,6 +27,89 @@ def test_block_drawn_normals_are_the_generators_sequence() -> None:
     want = [float(x) for n in sizes for x in direct.standard_normal(n)]
     assert len(got) > 2 * NORMALS_BLOCK
     assert got == want
+
+
+def test_paired_normals_are_the_generators_sequence() -> None:
+    """pair() interleaved with take(3) across block boundaries: the generator's order."""
+    blocks, direct = _Normals(np.random.default_rng(4)), np.random.default_rng(4)
+    got: list[float] = []
+    for k in range(NORMALS_BLOCK):
+        got.extend(blocks.pair() if k % 3 else blocks.take(3))
+    want = direct.standard_normal(len(got)).tolist()
+    assert len(got) > 2 * NORMALS_BLOCK
+    assert got == want
+
+
+def test_odometry_integrates_as_the_plain_formula() -> None:
+    """Odometry.advance (the control loop's call) against the dead-reckoning formula written
+    out with wrap_angle and one generator call per draw: the same floats, fixes included."""
+    cfg = OdometryConfig(encoder_noise=0.02, fix_period=0.5)
+    odo = Odometry(2, "odometry_fix", cfg, 0.05, 0.26, np.random.default_rng(9))
+    rng, path = np.random.default_rng(9), np.random.default_rng(1)
+    pose, angles, next_fix = [(1.0, 2.0, 0.3), (4.0, 1.0, -2.9)], [(0.0, 0.0), (0.5, -0.2)], [0.5, 0.5]
+    for i in range(2):
+        odo.start(i, pose[i], angles[i], 0.0)
+    for step in range(1, 400):
+        t = 0.05 * step
+        for i in range(2):
+            left, right = (a + d for a, d in zip(angles[i], path.uniform(-0.3, 1.0, 2)))
+            true = (float(path.uniform(0, 9)), float(path.uniform(0, 9)), float(path.uniform(-3, 3)))
+            got = odo.advance(i, left, right, t, *true)
+            dl, dr = (left - angles[i][0]) * 0.05, (right - angles[i][1]) * 0.05
+            angles[i] = (left, right)
+            e = rng.standard_normal(2)
+            dl, dr = dl * (1.0 + 0.02 * float(e[0])), dr * (1.0 + 0.02 * float(e[1]))
+            x, y, yaw = pose[i]
+            ds, dth = 0.5 * (dl + dr), (dr - dl) / 0.26
+            pose[i] = (x + ds * math.cos(yaw + 0.5 * dth), y + ds * math.sin(yaw + 0.5 * dth),
+                       wrap_angle(yaw + dth))
+            if t >= next_fix[i]:
+                f = rng.standard_normal(3)
+                pose[i] = (true[0] + 0.05 * float(f[0]), true[1] + 0.05 * float(f[1]),
+                           wrap_angle(true[2] + 0.02 * float(f[2])))
+                next_fix[i] = t + 0.5
+            assert got == pose[i]
+    assert odo.fix_count > 70  # both robots took fixes (every 0.5 s over 20 s)
+
+
+def test_pair_limits_are_the_per_wheel_limits() -> None:
+    """WheelDrive.pair_limits / pair_flat_limits against limits / flat_limit of each wheel
+    (different rolling resistance left and right), on fixed, battery and heating drives,
+    over speeds and targets on both sides of the deadband, the knee and the no-load speed."""
+    drives = [WheelDrive(DCMotor(), coulomb=0.012),
+              WheelDrive(DCMotor(max_torque=0.08), battery=LinearBattery(3600.0), coulomb=0.02, soc=0.4),
+              WheelDrive(DCMotor(), thermal=Thermal(), coulomb=0.2)]
+    drives[2].temperature = 61.0  # a hot winding
+    speeds = [-35.0, -20.0, -0.3, 0.0, 0.2, 0.49, 0.51, 5.0, 17.4, 17.6, 20.0, 29.9, 31.0]
+    for drive in drives:
+        drive.rolling[0], drive.rolling[1] = 0.011, 0.027
+        for wl, wr, tl, tr in itertools.product(speeds, repeat=4):
+            assert drive.pair_limits(wl, wr, tl, tr) == (drive.limits(wl, tl, 0), drive.limits(wr, tr, 1))
+            assert drive.pair_flat_limits(wl, wr, tl, tr) == (drive.flat_limit(wl, tl, 0),
+                                                              drive.flat_limit(wr, tr, 1))
+
+
+def test_flat_cells_answer_for_every_pose_centred_in_them() -> None:
+    """Ground.flat_cell: for every pose whose centre lies in the returned cell, any heading,
+    the three points under the robot are that cell's surface (the backend then skips the
+    contact update while the centre stays in the cell)."""
+    ground = make_ground(3, ArenaConfig(size=15.0, surfaces=SurfacesConfig(density=0.4)))
+    rng = np.random.default_rng(6)
+    flat = zoned = 0
+    for x, y in zip(rng.uniform(-0.5, 15.5, 4000), rng.uniform(-0.5, 15.5, 4000)):
+        cell = ground.flat_cell(x, y, 0.13, 0.12)
+        if cell is None:
+            continue
+        i, j, k = cell
+        flat += 1
+        zoned += k > 0
+        for u, v, yaw in zip(rng.uniform(0.0, 1.0, 10), rng.uniform(0.0, 1.0, 10),
+                             rng.uniform(-math.pi, math.pi, 10)):
+            px, py = (j + u) * CELL, (i + v) * CELL
+            assert ground.points(px, py, math.cos(yaw), math.sin(yaw), 0.13, 0.12) == (k, k, k)
+    assert flat > 1000 and zoned > 100
+    assert ground.flat_cell(-0.1, 3.0, 0.13, 0.12) is None  # outside: looked up point by point
+    assert ground.flat_cell(3.0, 3.0, 0.3, 0.12) is None  # wheels beyond the next cell
 
 
 def test_surfaces_under_a_robot_match_three_point_lookups() -> None:
@@ -60,3 +147,40 @@ def test_joint_states_are_read_again_after_a_step() -> None:
         assert now[0] != before[0]  # the wheel turned between the two reads
     finally:
         backend.close()
+
+
+def test_contacts_follow_the_ground_under_a_driving_robot() -> None:
+    """With the flat-cell shortcut, after every control update the contacts of each driving
+    robot are the surfaces under its wheels and caster at the pose that update read."""
+    ground = make_ground(2, ArenaConfig(size=12.0, surfaces=SurfacesConfig(density=0.5)))
+    backend = PhysicsBackend(PhysicsConfig(), ground=ground)
+    seen: set[tuple[int, ...]] = set()
+    checked = 0
+
+    def control_then_check(events: list) -> bool:
+        nonlocal checked
+        failed = control(events)
+        for i, bot in enumerate(backend._bots):  # noqa: SLF001 - the state under test
+            if bot.mode != DRIVE:
+                continue
+            x, y, yaw = backend._pose(i)  # noqa: SLF001 - no step since the update
+            want = ground.under(x, y, math.cos(yaw), math.sin(yaw),
+                                0.5 * bot.model.geometry.axle_length, bot.model.caster[1])
+            assert tuple(bot.state.contact) == want
+            seen.add(want)
+            checked += 1
+        return failed
+
+    try:
+        control = backend._control  # noqa: SLF001
+        backend._control = control_then_check  # type: ignore[method-assign]  # noqa: SLF001
+        world = WorldSpec(np.array([[1.0, 6.0, 0.0], [6.0, 1.0, 1.5]]), np.ones((2, 2)), 12.0,
+                          MotionParams())
+        backend.reset(world)
+        backend.assign(0, Task(0, 0, 11.0, 6.5, 1.0, 0.0), 0)
+        backend.assign(1, Task(1, 1, 6.5, 11.0, 1.0, 0.0), 0)
+        backend.run_until_idle(60.0)
+    finally:
+        backend.close()
+    assert checked > 200
+    assert len(seen) > 3  # the robots crossed several surfaces

@@ -48,6 +48,7 @@ from mrta.motion.physics import client, diffbot, profiles, urdf_model
 from mrta.motion.physics import recovery as rec
 from mrta.motion.physics.controller import ControllerGains, control
 from mrta.motion.physics.footprint import body_box
+from mrta.motion.physics.motor import WheelDrive
 from mrta.motion.physics.obstacles import build_obstacles
 from mrta.motion.physics.odometry import Odometry
 from mrta.motion.physics.waypoints import path_remaining, plan_leg
@@ -55,7 +56,7 @@ from mrta.motion.physics.yielding import MARGIN, Yielding, target_occupied
 from mrta.rng import generator
 from mrta.robots import RobotSpec
 from mrta.world import Obstacle, PathPlanner
-from mrta.world.surfaces import Ground
+from mrta.world.surfaces import CELL, Ground
 
 log = logging.getLogger(__name__)
 
@@ -79,15 +80,19 @@ class _Bot:
                  "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival", "state",
                  "profiled", "path", "wp", "rest", "disturbed", "omega", "stale", "tracking",
                  "recoveries", "phases", "phase", "phase_until", "held", "model", "joints",
-                 "drive_joints", "gains", "js", "js_at", "placed")
+                 "drive_joints", "gains", "inv_speed", "inv_turn", "js", "js_at", "placed",
+                 "flat_cell", "geom", "ox", "oy")
 
     def __init__(self, body: int, state: profiles.BodyState, profiled: bool,
                  model: diffbot.RobotModel) -> None:
         self.body = body
         self.model = model  # what the controller believes (the URDF's geometry)
+        self.geom = model.geometry
+        self.ox, self.oy = model.com_offset[0], model.com_offset[1]  # m: base CoM off the axle
         self.joints = list(model.wheel_joints)  # (left, right): the encoders
         self.drive_joints = list(model.drive_joints or model.wheel_joints)
         self.gains = ControllerGains()  # the robot's nominal speed and turn rate (reset)
+        self.inv_speed = self.inv_turn = 1.0  # 1 / gains.speed (s/m), 1 / gains.turn_rate (s/rad)
         self.state = state  # physical profile: torque limits, axle height, battery
         self.profiled = profiled  # physical team: the body makes it slow, never its factor
         self.queue: list[Task] = []
@@ -122,6 +127,10 @@ class _Bot:
         # (x, y, cos yaw, sin yaw) of the axle at the last contact update (None: none yet);
         # the surfaces under a robot that has not moved at all are the same
         self.placed: tuple[float, float, float, float] | None = None
+        # (row, column) of the raster cell of the ground the axle centre was in at the last
+        # contact update, when that cell and its neighbours are one surface and the contacts
+        # are set to it (None: otherwise): while the centre stays in it nothing can change
+        self.flat_cell: tuple[int, int] | None = None
 
 
 class PhysicsBackend:
@@ -208,6 +217,7 @@ class PhysicsBackend:
             mi = world.motion_of(i)
             bot.gains = self.gains if mi == m else ControllerGains(speed=mi.speed,
                                                                    turn_rate=mi.turn_rate)
+            bot.inv_speed, bot.inv_turn = 1.0 / bot.gains.speed, 1.0 / bot.gains.turn_rate
             assert bot.model is not None
             g = bot.model.geometry
             if mi.speed / g.wheel_radius > g.max_wheel_speed and (i == 0 or world.robot_motion):
@@ -244,9 +254,14 @@ class PhysicsBackend:
         (left, right) applied torques N m; read from PyBullet once per physics step (the
         state cannot change without a step, a placement or a fault, which clear it)."""
         if bot.js_at != self.steps:
-            (ql, wl, _, tl), (qr, wr, _, tr) = p.getJointStates(bot.body, bot.joints,
-                                                                physicsClientId=self._cid)
-            bot.js, bot.js_at = (ql, qr, wl, wr, tl, tr), self.steps
+            return self._read_joints(bot)
+        return bot.js
+
+    def _read_joints(self, bot: _Bot) -> tuple[float, float, float, float, float, float]:
+        """Read the wheels of ``bot`` from PyBullet now into its cache (see
+        :meth:`_joint_states`, which callers use unless they checked the cache)."""
+        (ql, wl, _, tl), (qr, wr, _, tr) = p.getJointStates(bot.body, bot.joints, self._cid)
+        bot.js, bot.js_at = (ql, qr, wl, wr, tl, tr), self.steps
         return bot.js
 
     def _wheel_angles(self, i: int) -> tuple[float, float]:
@@ -351,6 +366,7 @@ class PhysicsBackend:
         events: list[Event] = []
         dt, every, cid = self.dt, self.cfg.control_every, self._cid
         step = p.stepSimulation
+        limit = target + _EPS_T
         while True:
             if not self._busy:
                 if stop_when_idle:
@@ -365,16 +381,23 @@ class PhysicsBackend:
                 if self._control(events):
                     return self._stop(events)
                 continue
-            if self._base + (self._n + 1) * dt > target + _EPS_T:
+            if self._base + (self._n + 1) * dt > limit:
                 break
             if self._n % every == 0:
                 if self._control(events):
                     return self._stop(events)
                 if not self._driving and self._busy and self._skip_dwells(target):
                     continue
-            step(physicsClientId=cid)
-            self._n += 1
-            self.steps += 1
+            # step up to the next control update or the target (nothing else can happen
+            # in between; with no task left, one step, then the idle branch above)
+            base, n, steps, busy = self._base, self._n, self.steps, self._busy
+            while True:
+                step(cid)
+                n += 1
+                steps += 1
+                if not busy or n % every == 0 or base + (n + 1) * dt > limit:
+                    break
+            self._n, self.steps = n, steps
         self._finish_dwells(target, events)
         self.time = max(self.time, t)  # beyond world.time_cap the physics stays frozen
         return _sorted(events)
@@ -452,7 +475,7 @@ class PhysicsBackend:
         aims: dict[int, tuple[float, float, float]] = {}
         unwatched = self._rest_unwatched
         zones = self.ground is not None and not self.ground.uniform
-        odo, no_phase = self.odometry, rec.NONE
+        odo, no_phase, steps = self.odometry, rec.NONE, self.steps
         # with ORCA: each robot's base centre of mass (x, y) m and yaw rad read here
         coms: list[tuple[float, float, float] | None] | None = \
             None if yielding is None else [None] * len(self._bots)
@@ -465,10 +488,8 @@ class PhysicsBackend:
                 if bot.state.drive.stateful:  # at rest: nothing can move it
                     self._rest_drive(bot, t)
                 continue
-            gains, model = bot.gains, bot.model
-            geom, (ox, oy, _) = model.geometry, model.com_offset
-            inv_speed, inv_turn = 1.0 / gains.speed, 1.0 / gains.turn_rate
-            pos, (qx, qy, qz, qw) = get_pose(bot.body, physicsClientId=cid)
+            gains, geom, ox, oy = bot.gains, bot.geom, bot.ox, bot.oy
+            pos, (qx, qy, qz, qw) = get_pose(bot.body, cid)
             if 1.0 - 2.0 * (qx * qx + qy * qy) < cos_tip:
                 failed = self._fail(i, t, "tipped", events)
                 continue
@@ -482,17 +503,20 @@ class PhysicsBackend:
                 failed = self._fail(i, t, "left_arena", events)
                 continue
             if zones:
-                placed = (x, y, c, s)
-                if placed != bot.placed:
-                    bot.placed = placed
-                    self._set_contacts(bot, x, y, c, s)
+                cell = bot.flat_cell  # still inside the one-surface cell: nothing changed
+                if cell is None or not (x >= 0.0 and y >= 0.0 and int(y / CELL) == cell[0]
+                                        and int(x / CELL) == cell[1]):
+                    placed = (x, y, c, s)
+                    if placed != bot.placed:
+                        bot.placed = placed
+                        self._set_contacts(bot, x, y, c, s)
             drive = bot.state.drive
             if drive.stateful:
-                self._update_drive(bot, t)
+                self._drive_law(bot, t, drive)
             elif mode == DRIVE and not bot.tracking:  # (the early exits of _update_drive)
                 knee, (left, right) = drive.knee, bot.last
                 if not (-knee <= left <= knee and -knee <= right <= knee):
-                    self._update_drive(bot, t)
+                    self._drive_law(bot, t, drive)
             if mode == WAIT:
                 if t + _EPS_T < bot.wait_until:
                     continue
@@ -501,25 +525,29 @@ class PhysicsBackend:
                 if not bot.queue:
                     bot.mode = IDLE
                     continue
-                ex, ey, eyaw = (x, y, yaw) if odo is None else \
-                    odo.update(i, self._wheel_angles(i), t, (x, y, yaw))
+                if odo is None:
+                    ex, ey, eyaw = x, y, yaw
+                else:
+                    js = bot.js if bot.js_at == steps else self._read_joints(bot)
+                    ex, ey, eyaw = odo.advance(i, js[0], js[1], t, x, y, yaw)
                 self._start_leg(i, bot, t, (ex, ey, eyaw))
             elif mode == IDLE:
                 continue
             elif odo is None:
                 ex, ey, eyaw = x, y, yaw
             else:
-                ex, ey, eyaw = odo.update(i, self._wheel_angles(i), t, (x, y, yaw))
+                js = bot.js if bot.js_at == steps else self._read_joints(bot)
+                ex, ey, eyaw = odo.advance(i, js[0], js[1], t, x, y, yaw)
             if bot.phase != no_phase:
                 self._recovery_step(i, bot, t, (ex, ey, eyaw))
                 continue
-            wz = get_vel(bot.body, physicsClientId=cid)[1][2] if bot.turning else 0.0
+            wz = get_vel(bot.body, cid)[1][2] if bot.turning else 0.0
             left, right, bot.turning, dist, err = control(
                 ex, ey, eyaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom, wz)
             if dist <= tol and bot.wp + 1 < len(bot.path):  # next waypoint
                 bot.wp += 1
                 bot.tx, bot.ty = bot.path[bot.wp]
-                bot.rest = path_remaining(bot.path, bot.wp, inv_speed)
+                bot.rest = path_remaining(bot.path, bot.wp, bot.inv_speed)
                 left, right, bot.turning, dist, err = control(
                     ex, ey, eyaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom, wz)
             accept = tol if dist <= tol else (
@@ -542,7 +570,7 @@ class PhysicsBackend:
                 else:
                     left = right = 0.0
                     hold = bot.held = True
-            prog = dist * inv_speed + abs(err) * inv_turn + bot.rest  # nominal_progress + path
+            prog = dist * bot.inv_speed + abs(err) * bot.inv_turn + bot.rest  # nominal_progress + path
             if hold:
                 prog = bot.best  # standing where it believes the target is: no progress
             if prog < bot.best - PROGRESS_EPS:
@@ -676,13 +704,13 @@ class PhysicsBackend:
         knee = drive.knee
         if -knee <= left <= knee and -knee <= right <= knee:  # the flat part of the line
             pl, pr = bot.last
-            forces[0], forces[1] = drive.flat_limit(pl, left, 0), drive.flat_limit(pr, right, 1)
+            forces[0], forces[1] = drive.pair_flat_limits(pl, pr, left, right)
         else:  # the limit depends on the wheel's speed now
             if self.model is not None:
                 js = self._joint_states(bot)
                 bot.omega = (js[2], js[3])
             wl, wr = bot.omega
-            forces[0], forces[1] = drive.limits(wl, left, 0), drive.limits(wr, right, 1)
+            forces[0], forces[1] = drive.pair_limits(wl, wr, left, right)
         bot.last = (left, right)
         bot.stale = bot.tracking = False
         if self.model is not None:
@@ -699,13 +727,18 @@ class PhysicsBackend:
             knee, (left, right) = drive.knee, bot.last
             if bot.tracking or (-knee <= left <= knee and -knee <= right <= knee):
                 return
-        _, _, wl, wr, tl, tr = self._joint_states(bot)
+        self._drive_law(bot, t, drive)
+
+    def _drive_law(self, bot: _Bot, t: float, drive: WheelDrive) -> None:
+        """:meth:`_update_drive` past its early exits (``drive`` is ``bot.state.drive``)."""
+        js = bot.js if bot.js_at == self.steps else self._read_joints(bot)
+        wl, wr = js[2], js[3]
         bot.omega = (wl, wr)
         last = bot.last
         if drive.stateful:
-            left, right = drive.update(bot.omega, (tl, tr), last, t)
+            left, right = drive.update(bot.omega, (js[4], js[5]), last, t)
         else:
-            left, right = drive.limits(wl, last[0], 0), drive.limits(wr, last[1], 1)
+            left, right = drive.pair_limits(wl, wr, last[0], last[1])
             bot.tracking = -TRACK_EPS < wl - last[0] < TRACK_EPS and \
                 -TRACK_EPS < wr - last[1] < TRACK_EPS
         forces = bot.state.forces
@@ -730,22 +763,28 @@ class PhysicsBackend:
         model = bot.model
         ground = self.ground
         half = 0.5 * model.geometry.axle_length
+        cell = None
         if ground is None or ground.uniform:
             under = (0, 0, 0)
         else:
-            under = ground.under(x, y, c, s, half, model.caster[1])
+            cell = ground.flat_cell(x, y, half, model.caster[1])
+            under = ground.points(x, y, c, s, half, model.caster[1]) if cell is None else \
+                (cell[2], cell[2], cell[2])
         contact = bot.state.contact
         if under[0] != contact[0] or under[1] != contact[1] or under[2] != contact[2]:
             bot.tracking = False  # the load changed: re-evaluate the limits
             surfaces = ground.surfaces if ground is not None else (profiles.DEFAULT_FLOOR,)
             profiles.set_contacts(self._cid, bot.body, model, bot.state, surfaces, under,
                                   self.cfg.drivetrain.caster_c_rr)
+        # in a one-surface cell whose surface the contacts have (a link without contact
+        # keeps -1), every pose with the centre in the cell needs no update
+        bot.flat_cell = None if cell is None or tuple(contact) != under else (cell[0], cell[1])
 
     def _place(self, bot: _Bot, x: float, y: float, yaw: float) -> None:
         """Put a robot's axle centre at (x, y) m, heading yaw rad, on its own wheels."""
         model = dataclasses.replace(bot.model, height=bot.state.height)
         diffbot.place_robot(self._cid, bot.body, model, x, y, yaw)
-        bot.js_at, bot.placed = -1, None
+        bot.js_at, bot.placed, bot.flat_cell = -1, None, None
 
     def _fail(self, i: int, t: float, reason: str, events: list[Event]) -> bool:
         bot = self._bots[i]

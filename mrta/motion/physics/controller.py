@@ -13,7 +13,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from mrta.estimator import wrap_angle
+from mrta.estimator import TWO_PI
+
+_PI = math.pi
+_hypot, _atan2 = math.hypot, math.atan2  # module-level names: control runs per robot and update
 
 
 @dataclass(frozen=True, slots=True)
@@ -96,8 +99,8 @@ def control(
     """
     dx = tx - x
     dy = ty - y
-    dist = math.hypot(dx, dy)
-    err = wrap_angle(math.atan2(dy, dx) - yaw)
+    dist = _hypot(dx, dy)
+    err = (_atan2(dy, dx) - yaw + _PI) % TWO_PI - _PI  # wrap_angle, inlined
     aerr = abs(err)
     inv = 1.0 / factor
     w_max = gains.turn_rate * inv

@@ -91,6 +91,26 @@ def driving(omega: float, target: float) -> bool:
     return omega <= 0.0 and target <= omega + DRIVE_DEADBAND
 
 
+def _wheel_limit(k: float, voltage: float, ke: float, cap: float, resist: float, omega: float,
+                 target: float) -> float:
+    """:meth:`WheelDrive.limits` of one wheel with the motor's ``k = Kt / R`` (N m/V),
+    ``ke`` (V s/rad), current limit ``cap`` (N m) and resisting torque ``resist`` (N m)
+    given: :func:`driving` and :meth:`DCMotor.line` inlined (the per-wheel hot path)."""
+    if target >= 0.0:
+        push = omega >= 0.0 and target >= omega - DRIVE_DEADBAND
+    else:
+        push = omega <= 0.0 and target <= omega + DRIVE_DEADBAND
+    speed = omega if omega >= 0.0 else -omega
+    tau = k * (voltage - ke * speed) if push else k * (voltage + ke * speed)
+    if tau < 0.0:
+        tau = 0.0
+    elif tau > cap:
+        tau = cap
+    if push:
+        return tau - resist if tau > resist else 0.0
+    return tau + resist
+
+
 def gearbox_friction(omega: float, coulomb: float, viscous: float) -> float:
     """Drivetrain friction torque (N m, opposing rotation, sign of ``omega``):
     ``coulomb sign(omega) + viscous omega``; 0 at rest."""
@@ -256,6 +276,34 @@ class WheelDrive:
             return tau - resist if tau > resist else 0.0
         return tau + resist
 
+    def pair_limits(self, omega_l: float, omega_r: float, target_l: float,
+                    target_r: float) -> tuple[float, float]:
+        """``(limits(omega_l, target_l, 0), limits(omega_r, target_r, 1))``, N m: both
+        wheels of the robot in one call (the supply and the winding evaluated once; the
+        same arithmetic, so the same floats)."""
+        motor = self.motor
+        r = motor.resistance if self.thermal is None else self.resistance
+        v = self.supply if self.battery is None else self.battery.voltage(self.charge, self.current)
+        k, ke, cap, coulomb, rolling = motor.kt / r, motor.ke, motor.max_torque, self.coulomb, self.rolling
+        return (_wheel_limit(k, v, ke, cap, coulomb + rolling[0], omega_l, target_l),
+                _wheel_limit(k, v, ke, cap, coulomb + rolling[1], omega_r, target_r))
+
+    def pair_flat_limits(self, previous_l: float, previous_r: float, target_l: float,
+                         target_r: float) -> tuple[float, float]:
+        """``(flat_limit(previous_l, target_l, 0), flat_limit(previous_r, target_r, 1))``,
+        N m, in one call."""
+        cap, coulomb, rolling = self.motor.max_torque, self.coulomb, self.rolling
+        resist_l, resist_r = coulomb + rolling[0], coulomb + rolling[1]
+        if driving(previous_l, target_l):
+            left = cap - resist_l if cap > resist_l else 0.0
+        else:
+            left = cap + resist_l
+        if driving(previous_r, target_r):
+            right = cap - resist_r if cap > resist_r else 0.0
+        else:
+            right = cap + resist_r
+        return left, right
+
     def flat_limit(self, previous: float, target: float, wheel: int = 0) -> float:
         """Torque limit (N m) of a wheel commanded below :attr:`knee` (fixed supply): the
         current limit minus the resisting torques while the command holds or grows in its
@@ -276,7 +324,7 @@ class WheelDrive:
         self.last_update = t
         if self.stateful:
             self._integrate(omegas, torques, dt)
-        return self.limits(omegas[0], targets[0], 0), self.limits(omegas[1], targets[1], 1)
+        return self.pair_limits(omegas[0], omegas[1], targets[0], targets[1])
 
     def motor_torque(self, omega: float, applied: float, wheel: int = 0) -> float:
         """Torque (N m) the motor itself delivers: what the physics' velocity motor applied

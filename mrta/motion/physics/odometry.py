@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from mrta.config import OdometryConfig
-from mrta.estimator import wrap_angle
+from mrta.estimator import TWO_PI, wrap_angle
 from mrta.names import LOCALIZATION_MODES
 
 __all__ = ["LOCALIZATION_MODES", "Odometry"]
@@ -54,6 +54,15 @@ class _Normals:
         self._k = k + n
         return self._buf[k:k + n]
 
+    def pair(self) -> tuple[float, float]:
+        """The next 2 draws (:meth:`take` of 2 without the list)."""
+        k, buf = self._k, self._buf
+        if k + 2 > len(buf):
+            a, b = self.take(2)
+            return a, b
+        self._k = k + 2
+        return buf[k], buf[k + 1]
+
 
 class Odometry:
     """Pose estimates of ``n`` robots from wheel encoder angles (rad).
@@ -83,21 +92,29 @@ class Odometry:
     def update(self, i: int, angles: tuple[float, float], t: float, true_pose: Pose) -> Pose:
         """Integrate the encoder ``angles`` (left, right) rad read at ``t`` s; with fixes,
         take the periodic fix from ``true_pose`` when due. Returns the estimate."""
-        (l0, r0), (l1, r1) = self._angles[i], angles
-        self._angles[i] = angles
-        dl, dr = (l1 - l0) * self.radius, (r1 - r0) * self.radius
+        return self.advance(i, angles[0], angles[1], t, *true_pose)
+
+    def advance(self, i: int, left: float, right: float, t: float, x: float, y: float,
+                yaw: float) -> Pose:
+        """:meth:`update` with the encoder angles (rad) and the true pose (m, m, rad) as
+        plain floats (the control loop's call, once per robot and update)."""
+        l0, r0 = self._angles[i]
+        self._angles[i] = (left, right)
+        radius = self.radius
+        dl, dr = (left - l0) * radius, (right - r0) * radius
         noise = self.cfg.encoder_noise
         if noise > 0.0 and (dl != 0.0 or dr != 0.0):
-            e0, e1 = self._normals.take(2)
+            e0, e1 = self._normals.pair()
             dl *= 1.0 + noise * e0
             dr *= 1.0 + noise * e1
-        x, y, yaw = self.pose[i]
+        ox, oy, oyaw = self.pose[i]
         ds, dth = 0.5 * (dl + dr), (dr - dl) / self.track
-        mid = yaw + 0.5 * dth
-        pose = (x + ds * math.cos(mid), y + ds * math.sin(mid), wrap_angle(yaw + dth))
+        mid = oyaw + 0.5 * dth
+        pose = (ox + ds * math.cos(mid), oy + ds * math.sin(mid),
+                (oyaw + dth + math.pi) % TWO_PI - math.pi)  # wrap_angle, inlined
         self.pose[i] = pose
         if t >= self._next_fix[i]:
-            pose = self.fix(i, true_pose, t)
+            pose = self.fix(i, (x, y, yaw), t)
         return pose
 
     def fix(self, i: int, true_pose: Pose, t: float) -> Pose:
