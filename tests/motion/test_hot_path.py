@@ -13,6 +13,7 @@ from mrta.estimator import wrap_angle
 from mrta.motion.base import MotionParams, Task, WorldSpec
 from mrta.motion.physics import PhysicsBackend
 from mrta.motion.physics.backend import DRIVE
+from mrta.motion.physics.controller import ControllerGains, DriveGeometry, control, reads_yaw_rate
 from mrta.motion.physics.motor import DCMotor, LinearBattery, Thermal, WheelDrive
 from mrta.motion.physics.odometry import NORMALS_BLOCK, Odometry, _Normals
 from mrta.world.surfaces import CELL, make_ground
@@ -184,3 +185,25 @@ def test_contacts_follow_the_ground_under_a_driving_robot() -> None:
         backend.close()
     assert checked > 200
     assert len(seen) > 3  # the robots crossed several surfaces
+
+
+def test_yaw_rate_is_read_only_when_the_controller_uses_it() -> None:
+    """Where reads_yaw_rate says no, control() of a turning robot gives the same command
+    with the measured yaw rate as with 0.0 (the backend then skips the velocity read);
+    heading errors around turn_exit and yaw rates around turn_settle."""
+    gains, geom = ControllerGains(), DriveGeometry(0.05, 0.26, 30.0)
+    rng = np.random.default_rng(8)
+    skipped = used = 0
+    for _ in range(20000):
+        x, y, yaw = (float(v) for v in rng.uniform(-5.0, 5.0, 3))
+        bearing = yaw + float(rng.uniform(-0.1, 0.1))
+        d = float(rng.uniform(0.1, 8.0))
+        tx, ty = x + d * math.cos(bearing), y + d * math.sin(bearing)
+        wz = float(rng.uniform(-1.0, 1.0))
+        with_rate = control(x, y, yaw, tx, ty, True, 1.5, gains, geom, wz)
+        if reads_yaw_rate(x, y, yaw, tx, ty, gains):
+            used += with_rate != control(x, y, yaw, tx, ty, True, 1.5, gains, geom, 0.0)
+        else:
+            skipped += 1
+            assert with_rate == control(x, y, yaw, tx, ty, True, 1.5, gains, geom, 0.0)
+    assert skipped > 5000 and used > 1000  # both sides of turn_exit, the rate mattering

@@ -46,7 +46,7 @@ from mrta.motion.avoidance import arena_walls
 from mrta.motion.base import Completion, Event, Failure, Fault, Task, WorldSpec, check_index
 from mrta.motion.physics import client, diffbot, profiles, urdf_model
 from mrta.motion.physics import recovery as rec
-from mrta.motion.physics.controller import ControllerGains, control
+from mrta.motion.physics.controller import ControllerGains, control, reads_yaw_rate
 from mrta.motion.physics.footprint import body_box
 from mrta.motion.physics.motor import WheelDrive
 from mrta.motion.physics.obstacles import build_obstacles
@@ -422,7 +422,7 @@ class PhysicsBackend:
         for bot in self._bots:
             if bot.mode == DEAD:
                 continue
-            (vx, vy, vz), (wx, wy, wz) = vel(bot.body, physicsClientId=cid)
+            (vx, vy, vz), (wx, wy, wz) = vel(bot.body, cid)
             if vx * vx + vy * vy + vz * vz > REST_SPEED ** 2 or \
                     wx * wx + wy * wy + wz * wz > REST_TURN ** 2:
                 return False
@@ -541,13 +541,18 @@ class PhysicsBackend:
             if bot.phase != no_phase:
                 self._recovery_step(i, bot, t, (ex, ey, eyaw))
                 continue
-            wz = get_vel(bot.body, cid)[1][2] if bot.turning else 0.0
+            # the yaw rate (0 unless turning) is read only when the controller uses it
+            spin = bot.turning
+            measured = spin and reads_yaw_rate(ex, ey, eyaw, bot.tx, bot.ty, gains)
+            wz = get_vel(bot.body, cid)[1][2] if measured else 0.0
             left, right, bot.turning, dist, err = control(
                 ex, ey, eyaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom, wz)
             if dist <= tol and bot.wp + 1 < len(bot.path):  # next waypoint
                 bot.wp += 1
                 bot.tx, bot.ty = bot.path[bot.wp]
                 bot.rest = path_remaining(bot.path, bot.wp, bot.inv_speed)
+                if spin and not measured:
+                    wz, measured = get_vel(bot.body, cid)[1][2], True
                 left, right, bot.turning, dist, err = control(
                     ex, ey, eyaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom, wz)
             accept = tol if dist <= tol else (
@@ -565,6 +570,8 @@ class PhysicsBackend:
                 self.misses += not bot.held
                 if odo.fixes:  # a map match at the target: drive on from the fix
                     ex, ey, eyaw = odo.fix(i, (x, y, yaw), t)
+                    if spin and not measured:
+                        wz, measured = get_vel(bot.body, cid)[1][2], True
                     left, right, bot.turning, dist, err = control(
                         ex, ey, eyaw, bot.tx, bot.ty, True, bot.factor, gains, geom, wz)
                 else:
@@ -857,7 +864,7 @@ class PhysicsBackend:
     # -- queries ----------------------------------------------------------------------
     def _pose(self, robot: int) -> tuple[float, float, float]:
         bot = self._bots[robot]
-        pos, orn = p.getBasePositionAndOrientation(bot.body, physicsClientId=self._cid)
+        pos, orn = p.getBasePositionAndOrientation(bot.body, self._cid)
         x, y, yaw, _ = diffbot.axle_pose(pos, orn, bot.model.com_offset)
         return x, y, yaw
 

@@ -141,6 +141,16 @@ def control(
     return left, right, turning, dist, err
 
 
+def reads_yaw_rate(x: float, y: float, yaw: float, tx: float, ty: float,
+                   gains: ControllerGains) -> bool:
+    """True when :func:`control` of a robot turning in place at pose (x, y, yaw) toward
+    (tx, ty) depends on its ``yaw_rate``: only once the heading error is within
+    ``gains.turn_exit`` (before, the turn goes on whatever the rate). When False the
+    caller need not measure the rate: ``control`` gives the same result with 0.0."""
+    aerr = abs((_atan2(ty - y, tx - x) - yaw + _PI) % TWO_PI - _PI)  # as in control
+    return not aerr > gains.turn_exit
+
+
 def nominal_progress(distance: float, heading_error: float, gains: ControllerGains) -> float:
     """Nominal time left on the motion part of a leg (s): the stall detector's progress
     measure (turn + drive, as in the shared estimator)."""

@@ -213,7 +213,7 @@ class WheelDrive:
 
     __slots__ = ("motor", "battery", "supply", "thermal", "coulomb", "viscous", "rolling",
                  "electronics_current", "charge", "current", "temperature", "housing", "last_update", "knee",
-                 "stateful")
+                 "stateful", "_fixed_line")
 
     def __init__(self, motor: DCMotor, supply: float = 12.0, battery: LinearBattery | None = None,
                  thermal: Thermal | None = None, coulomb: float = 0.0, viscous: float = 0.0,
@@ -234,6 +234,9 @@ class WheelDrive:
         # True when time matters at rest too (a battery drains, a motor cools)
         self.stateful = battery is not None or thermal is not None
         self.knee = 0.0
+        # (Kt/R N m/V, supply V, Ke V s/rad, current limit N m) of a fixed supply and a cold
+        # winding, which never change between current limits (None: battery or heating)
+        self._fixed_line: tuple[float, float, float, float] | None = None
         self.set_current_limit(motor.max_torque)
 
     def set_current_limit(self, torque: float) -> None:
@@ -244,6 +247,7 @@ class WheelDrive:
         k = motor.kt / motor.resistance
         self.knee = 0.0 if self.stateful or k * self.supply <= torque else \
             (self.supply - torque / k) / motor.ke
+        self._fixed_line = None if self.stateful else (k, self.supply, motor.ke, torque)
 
     def set_soc(self, soc: float) -> None:
         """Start from state of charge ``soc`` (0-1]: the charge already drawn is (1 - soc) C."""
@@ -281,10 +285,15 @@ class WheelDrive:
         """``(limits(omega_l, target_l, 0), limits(omega_r, target_r, 1))``, N m: both
         wheels of the robot in one call (the supply and the winding evaluated once; the
         same arithmetic, so the same floats)."""
-        motor = self.motor
-        r = motor.resistance if self.thermal is None else self.resistance
-        v = self.supply if self.battery is None else self.battery.voltage(self.charge, self.current)
-        k, ke, cap, coulomb, rolling = motor.kt / r, motor.ke, motor.max_torque, self.coulomb, self.rolling
+        line = self._fixed_line
+        if line is None:
+            motor = self.motor
+            r = motor.resistance if self.thermal is None else self.resistance
+            v = self.supply if self.battery is None else self.battery.voltage(self.charge, self.current)
+            k, ke, cap = motor.kt / r, motor.ke, motor.max_torque
+        else:
+            k, v, ke, cap = line
+        coulomb, rolling = self.coulomb, self.rolling
         return (_wheel_limit(k, v, ke, cap, coulomb + rolling[0], omega_l, target_l),
                 _wheel_limit(k, v, ke, cap, coulomb + rolling[1], omega_r, target_r))
 

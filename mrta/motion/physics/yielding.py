@@ -95,7 +95,7 @@ class Yielding:
         com: list[tuple[float, float, float]] = []
         for body, pose in zip(self.bodies, known):  # the base's centre of mass: ORCA's point
             if pose is None:
-                pos, (qx, qy, qz, qw) = get_pose(body, physicsClientId=cid)
+                pos, (qx, qy, qz, qw) = get_pose(body, cid)
                 yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
                 pose = (pos[0], pos[1], yaw)
             com.append(pose)
@@ -111,7 +111,7 @@ class Yielding:
         g = self.gains
         vel, pref = [], []
         for i, body in enumerate(self.bodies):
-            lin, _ = get_vel(body, physicsClientId=cid)
+            lin, _ = get_vel(body, cid)
             vel.append((lin[0], lin[1]))  # the centre of mass's, as the position
             if i in targets:
                 tx, ty, f = targets[i]
