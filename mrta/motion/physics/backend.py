@@ -187,6 +187,7 @@ class PhysicsBackend:
         self.worlds_built = 0  # PyBullet worlds (re)loaded by reset (for tests, benchmarks)
         self._yielding: Yielding | None = None  # ORCA avoidance (physics.avoidance: orca)
         self._rest_unwatched = False  # resting robots' poses are not read (see reset)
+        self._loop: tuple = ()  # the control loop's constants (reset)
 
     # -- life cycle -------------------------------------------------------------------
     def reset(self, world: WorldSpec) -> None:
@@ -234,6 +235,12 @@ class PhysicsBackend:
         self.recoveries = self.misses = 0
         self.planner = world.world.planner if world.world is not None else None
         self.odometry = self._make_odometry(world)
+        yielding, cfg = self._yielding, self.cfg
+        self._loop = (  # the control loop's constants for this episode (see _control)
+            -cfg.arena_margin, world.arena_size + cfg.arena_margin, cfg.arrival_tolerance,
+            self._cos_tip, cfg.stall_time, cfg.robot_collisions, self.robot.odometry.arrival_check,
+            yielding.reach if yielding is not None else 2.0 * (self._radius + MARGIN),
+            self.ground is not None and not self.ground.uniform)
 
     def _make_odometry(self, world: WorldSpec) -> Odometry | None:
         """Odometry for this episode (None with ground truth): every robot starts at its
@@ -462,21 +469,16 @@ class PhysicsBackend:
         while self._faults and self._faults[0].time <= t + _EPS_T:
             self._inject(self._faults.pop(0))
         assert self._world is not None and self.model is not None
-        cid = self._cid
-        lo, hi = -self.cfg.arena_margin, self._world.arena_size + self.cfg.arena_margin
-        tol, cos_tip, stall = self.cfg.arrival_tolerance, self._cos_tip, self.cfg.stall_time
+        cid, steps, odo, no_phase = self._cid, self.steps, self.odometry, rec.NONE
+        lo, hi, tol, cos_tip, stall, collide, check, reach, zones = self._loop
         get_pose, atan2, cos, sin = p.getBasePositionAndOrientation, math.atan2, math.cos, math.sin
         get_vel = p.getBaseVelocity
         failed = False
-        yielding = self._yielding
-        collide, check = self.cfg.robot_collisions, self.robot.odometry.arrival_check
-        reach = yielding.reach if yielding is not None else 2.0 * (self._radius + MARGIN)
-        cmds: dict[int, tuple[float, float]] = {}  # with avoidance: decided after the loop
+        yielding, unwatched = self._yielding, self._rest_unwatched
+        # with avoidance the commands are decided after the loop, from each robot's base
+        # centre of mass (x, y) m and yaw rad read here
+        cmds: dict[int, tuple[float, float]] = {}
         aims: dict[int, tuple[float, float, float]] = {}
-        unwatched = self._rest_unwatched
-        zones = self.ground is not None and not self.ground.uniform
-        odo, no_phase, steps = self.odometry, rec.NONE, self.steps
-        # with ORCA: each robot's base centre of mass (x, y) m and yaw rad read here
         coms: list[tuple[float, float, float] | None] | None = \
             None if yielding is None else [None] * len(self._bots)
         for i, bot in enumerate(self._bots):
@@ -516,7 +518,17 @@ class PhysicsBackend:
             elif mode == DRIVE and not bot.tracking:  # (the early exits of _update_drive)
                 knee, (left, right) = drive.knee, bot.last
                 if not (-knee <= left <= knee and -knee <= right <= knee):
-                    self._drive_law(bot, t, drive)
+                    # _drive_law of a fixed supply, inlined: limits at the measured speeds;
+                    # the command is re-sent below when they moved (it is driving)
+                    js = bot.js if bot.js_at == steps else self._read_joints(bot)
+                    wl, wr = js[2], js[3]
+                    bot.omega = (wl, wr)
+                    fl, fr = drive.pair_limits(wl, wr, left, right)
+                    bot.tracking = -TRACK_EPS < wl - left < TRACK_EPS and \
+                        -TRACK_EPS < wr - right < TRACK_EPS
+                    forces = bot.state.forces
+                    if abs(fl - forces[0]) > FORCE_EPS or abs(fr - forces[1]) > FORCE_EPS:
+                        bot.stale = True
             if mode == WAIT:
                 if t + _EPS_T < bot.wait_until:
                     continue

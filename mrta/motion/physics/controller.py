@@ -101,7 +101,7 @@ def control(
     dy = ty - y
     dist = _hypot(dx, dy)
     err = (_atan2(dy, dx) - yaw + _PI) % TWO_PI - _PI  # wrap_angle, inlined
-    aerr = abs(err)
+    aerr = err if err > 0.0 else -err  # abs(err); -0.0 gives 0.0 as abs does
     inv = 1.0 / factor
     w_max = gains.turn_rate * inv
     if turning:
@@ -110,7 +110,9 @@ def control(
         turning = True
     if turning:
         v = 0.0
-        w = min(w_max, gains.k_turn * aerr * inv)
+        w = gains.k_turn * aerr * inv
+        if not w < w_max:  # min(w_max, w), exactly (ties and NaN give w_max)
+            w = w_max
         if err < 0.0:
             w = -w
     else:
