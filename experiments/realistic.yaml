@@ -15,6 +15,7 @@ arena:
     density: 0.05
   surfaces:          # zones of carpet, gravel and grass (~10 % of the floor) unknown to the bids
     density: 0.1
+  layouts: held_out  # learning and every evaluation run in a layout of its own (validated where not learned)
 robot:
   localization: odometry_fix   # wheel odometry + an absolute fix every 5 s (docs/navigation.md)
   odometry: {encoder_noise: 0.01, fix_period: 5.0, fix_noise: 0.05, fix_heading_noise: 0.02}
@@ -36,7 +37,15 @@ profiles:
   # after looking at results (docs/results/calibration.md "Severity targets").
   target_ratio: [1.5, 3.5]
 experiment:
+  # The validation (`mrta validate-physics`, docs/results/validation.md), sized before any run
+  # for about 1 h on 2 cores: one cell, 4 of 6 robots degraded (the cell whose seeded team has
+  # the most physical causes), 30 runs (paired CI half-width ~1e-3 of the score from the
+  # spread of the earlier 10-run realistic study), learners pgrl and running_mean, each with
+  # the scalar and the phase cost model, learned on the kinematic backend (calibrated models)
+  # and on physics; the earlier 3-cell failure study ran at commit 0d7e54c.
   mus: [1.0]
-  n_poor: [2, 3, 4]
+  n_poor: [4]
   strategies: [no_cooperation, naive, policy_learner, known_state]
-  runs: 10
+  learners: [pgrl, running_mean]
+  models: [scalar, phases]
+  runs: 30

@@ -181,16 +181,18 @@ def run_experiment(cfg: Config, out: str | Path | None = None, *, workers: int |
 
 def validate_physics(cfg: Config, out: str | Path | None = None, *, workers: int | None = None,
                      executor: str = "local", address: str | None = None,
-                     figures: bool = True) -> dict[str, Any]:
+                     figures: bool = True, calibration: str | Path | None = None) -> dict[str, Any]:
     """Learn on kinematic and on physics, evaluate on physics (``mrta validate-physics``)
-    into ``out`` (default ``results/<config name>/``); returns validation.json's content
-    (per cell: learned factors against measured ratios, scores per variant)."""
+    into ``out`` (default ``results/<config name>/``; ``calibration``: a calibration.json
+    to use instead of calibrating); returns validation.json's content (per cell: learned
+    factors against measured ratios, scores per variant, oracle gains, causes)."""
     from mrta.experiment.runner import load_results  # lazy: help(mrta) loads no numpy, scipy, shapely
     from mrta.experiment.validation import run_validation  # lazy: help(mrta) loads no numpy, scipy, shapely
     from mrta.reports import write_figures  # lazy: help(mrta) loads no numpy, scipy, shapely
 
     folder = Path(out) if out is not None else Path("results") / cfg.name
-    doc = run_validation(cfg, folder, workers=workers, executor=executor, address=address)
+    doc = run_validation(cfg, folder, workers=workers, executor=executor, address=address,
+                         calibration=Path(calibration) if calibration is not None else None)
     if figures:
         _, summary = load_results(folder)
         write_figures(cfg, folder, summary)

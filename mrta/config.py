@@ -505,6 +505,10 @@ class ExperimentConfig:
     strategies: list[str] = _f(list(STRATEGIES.builtin), choices=STRATEGIES,
                                doc="allocation strategies compared")
     runs: int = _f(100, lo=1, doc="evaluation runs per cell and strategy")
+    learners: list[str] = _f([], choices=LEARNERS, doc="validate-physics: the learners whose "
+                             "policies are compared (empty: learning.learner alone)")
+    models: list[str] = _f([], choices=COST_MODELS, doc="validate-physics: the cost models "
+                           "compared, each learner's and known_state's (empty: learning.model alone)")
     workers: int | None = _f(None, lo=1, doc="processes; null = all cores")
     learn_curve_factor: float = _f(2.0, lo=0.0, lo_open=True, doc="Fig. 4a true factor")
     learn_curve_evaluations: int = _f(400, lo=1, doc="Fig. 4a evaluations of the poor robot")

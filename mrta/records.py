@@ -72,6 +72,8 @@ class CompletionRecord:
     of the leg (the previous completion, or the award when it was idle) to completion, and
     the nominal estimate of that leg (s; NaN when unknown); ``leg_ratio`` = their ratio is
     the signal the learner sees (paper Fig. 3) and the in-episode ratio of the reports.
+    leg_components: that leg's nominal (drive, turn, dwell) s when the episode prices phase
+    models (``learning.model: phases``), else None.
     """
 
     time: float
@@ -84,6 +86,7 @@ class CompletionRecord:
     reward: float
     leg_actual: float = float("nan")
     leg_nominal: float = float("nan")
+    leg_components: tuple[float, float, float] | None = None
 
     @property
     def ratio(self) -> float:

@@ -369,10 +369,12 @@ def make_scenario(cfg: Config, team: Team, rng: np.random.Generator,
     world = make_world(cfg)
     if world is not None or cfg.physics.robot_collisions:  # after every draw above
         poses, tasks = _respect_world(cfg, world, poses, tasks, rng)
-    if team.physical:  # every robot runs its calibrated scalar (the physics ignores it)
+    if team.physical:  # every robot runs its calibrated model (the physics ignores it):
+        # the calibrated scalar, or with learning.model phases the calibrated phase model
         table = FactorTable(team.true_factors, len(tasks))
+        phases = team.phases if cfg.learning.model == "phases" else None
         return Scenario(poses, tasks, table, faults, episode_profiles(cfg, team.profiles, rng),
-                        team_schedules(cfg, team))
+                        team_schedules(cfg, team), phases=phases)
     return Scenario(poses, tasks, _task_factors(cfg, team, len(tasks), rng), faults,
                     schedules=team_schedules(cfg, team), phases=team.phases)
 

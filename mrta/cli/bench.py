@@ -49,10 +49,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
     positive("--runs", args.runs)
     if args.runs is not None and not args.experiment:
         raise MrtaError("--runs: only with --experiment CONFIG")
+    for flag, value in (("--calibration", args.calibration), ("--samples", args.samples)):
+        if value is not None and not args.experiment:
+            raise MrtaError(f"{flag}: only with --experiment CONFIG")
     if args.experiment:
 
         exp_path = Path(args.experiment)
-        doc = project_experiment(api.load_config(exp_path, sets), runs=args.runs, source=str(exp_path))
+        doc = project_experiment(api.load_config(exp_path, sets), runs=args.runs, source=str(exp_path),
+                                 calibration=Path(args.calibration) if args.calibration else None,
+                                 samples=positive("--samples", args.samples) or 1)
     else:
         backend = args.backend or cfg.backend
         episodes = positive("--episodes", args.episodes) or DEFAULT_BENCH_EPISODES[backend]
@@ -80,6 +85,11 @@ def add_bench(sub: Any) -> None:
     sp.add_argument("--experiment", metavar="CONFIG",
                     help="project the wall time of a whole 'mrta run' of CONFIG from a sample")
     sp.add_argument("--runs", type=int, help="with --experiment: runs per cell to project for")
+    sp.add_argument("--calibration", metavar="FILE",
+                    help="with --experiment: read this calibration.json (made for CONFIG, e.g. by "
+                         "'mrta calibrate') instead of calibrating")
+    sp.add_argument("--samples", type=int, help="with --experiment: evaluation episodes sampled "
+                    "per cell and strategy (runs 0..N-1; default 1)")
     sp.add_argument("--dt-study", action="store_true",
                     help="physics only: completion times against dt and solver iterations")
     sp.add_argument("--json", action="store_true", help="print JSON")

@@ -45,7 +45,8 @@ def cmd_validate_physics(args: argparse.Namespace) -> int:
     cfg = load(args)
     out = Path(args.out) if args.out else Path("results") / cfg.name
     doc = api.validate_physics(cfg, out, workers=positive("--workers", args.workers),
-                               executor=args.executor, address=args.address)
+                               executor=args.executor, address=args.address,
+                               calibration=args.calibration)
     n_nan = total = 0
     for c in doc["cells"]:
         for r in c["robots"]:
@@ -103,6 +104,8 @@ def add_validate_physics(sub: Any) -> None:
                     "always learns on kinematic and on physics and evaluates on physics")
     _executor_options(sp)
     sp.add_argument("--out", help="results folder (default results/<config name>/)")
+    sp.add_argument("--calibration", metavar="calibration.json",
+                    help="physical profiles: use this calibration instead of calibrating")
     sp.set_defaults(func=cmd_validate_physics, backend=None)
 
 

@@ -93,7 +93,9 @@ class Engine:
         self.pausing = False  # decisions() runs: stop at a failure instead of re-auctioning
         self.backlog: list[Event] | None = None  # paused: the batch's events after the failure
         # phase models: each head leg's nominal (drive, turn, dwell) s, and how to price them
-        self.phase_legs = self.learner_bank is not None and self.learner_bank.model == "phases"
+        # (also kept on the completion records when the strategy prices phase models)
+        self.phase_legs = ((self.learner_bank is not None and self.learner_bank.model == "phases")
+                           or strategy.adjust_components is not None)
         self.leg_parts: list[Components | None] = [None] * self.n_robots
         self.components = self.allocation.components
         self.motions = self.allocation.motions  # per robot its nominal motion model
@@ -223,6 +225,8 @@ class Engine:
             parts, head = self.leg_parts[robot], plan.tasks[0] if plan.tasks else None
             self.leg_parts[robot] = None if head is None else self.components(
                 task.x, task.y, arrival_yaw, head.x, head.y, head.dwell, self.motions[robot])[0]
+            if leg is not None:
+                rec.leg_components = parts
         bank = self.learner_bank
         if bank is not None and leg is not None and leg[1] > 0:
             # observed cost factor (paper Fig. 3): the robot's own execution of this task,

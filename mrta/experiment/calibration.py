@@ -175,12 +175,22 @@ def _stats(values: list[float]) -> tuple[float, float]:
     return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else 0.0
 
 
+PHASE_FLOOR = 1.0  # no phase factor below this: see phase_fit
+
+
 def phase_fit(cfg: Config, legs: Sequence[Leg]) -> list[float] | None:
     """The calibrated phase model (drive, turn, dwell factors) of a robot's measured legs:
-    the least-squares fit of ratio = g . u over the legs (``numpy.linalg.lstsq``), u the
-    leg's (drive, turn, dwell) share of its nominal time (turn = |turn| / turn_rate, dwell
-    = ``tasks.dwell``, drive the rest), the vector version of ``ratio_mean``. A component
+    the least-squares fit of ratio = g . u over the legs with every factor at least
+    :data:`PHASE_FLOOR` (:func:`scipy.optimize.lsq_linear`), u the leg's (drive, turn,
+    dwell) share of its nominal time (turn = |turn| / turn_rate, dwell = ``tasks.dwell``,
+    drive the rest), the vector version of ``ratio_mean``. The bound: the controller caps
+    wheel speed and turn rate at the nominal model's and the dwell is a fixed time, so no
+    phase of a robot is faster than nominal; without it, calibration legs whose turn
+    share is small and moves with their length price turning at a negative factor
+    (measured: -0.43 and -4.4 for two robots of experiments/realistic.yaml). A component
     no leg has (no turns) gets ``ratio_mean``; None without legs."""
+    from scipy.optimize import lsq_linear  # lazy: only calibration fits phase models
+
     if not legs:
         return None
     m = cfg.robot
@@ -190,7 +200,7 @@ def phase_fit(cfg: Config, legs: Sequence[Leg]) -> list[float] | None:
     ratios = np.array([leg.ratio for leg in legs])
     present = u.max(axis=0) > 1e-9
     g = np.full(3, float(ratios.mean()))
-    g[present] = np.linalg.lstsq(u[:, present], ratios, rcond=None)[0]
+    g[present] = lsq_linear(u[:, present], ratios, bounds=(PHASE_FLOOR, np.inf)).x
     return [float(x) for x in g]
 
 

@@ -28,6 +28,7 @@ import math
 import statistics
 import time
 from collections import defaultdict
+from pathlib import Path
 from typing import Any
 
 from mrta.config import Config, replace
@@ -35,6 +36,7 @@ from mrta.experiment.executors import make_executor
 from mrta.experiment.protocol import Cell, LearnedFactors, cells, evaluation_run, learning_phase
 from mrta.experiment.runner import chunk_size, default_workers
 from mrta.experiment.stages import calibrate_stage, team_stage
+from mrta.experiment.variants import learn_keys, variant_list
 from mrta.motion.backends import make_backend
 from mrta.scenario import Team
 
@@ -85,15 +87,18 @@ def schedule(durations: list[float], workers: int) -> float:
 
 
 def project_experiment(cfg: Config, runs: int | None = None, workers: int | None = None,
-                       samples: int = 1, source: str = "") -> dict[str, Any]:
+                       samples: int = 1, source: str = "",
+                       calibration: Path | None = None) -> dict[str, Any]:
     """Sample the sweep of ``cfg`` and project it to ``runs`` runs per cell and strategy
-    (default: the config's) on ``workers`` processes (default: as ``mrta run``)."""
+    (default: the config's) on ``workers`` processes (default: as ``mrta run``).
+    ``calibration``: a calibration.json made for ``cfg`` to read instead of calibrating
+    (``calibration_s`` is then the time to read it; the report names the file)."""
     runs = runs or cfg.experiment.runs
     workers = workers or cfg.experiment.workers or default_workers()
     grid = cells(cfg)
     strategies = list(cfg.experiment.strategies)
     c0 = time.perf_counter()
-    teams = team_stage(cfg, calibrate_stage(cfg))
+    teams = team_stage(cfg, calibrate_stage(cfg, given=calibration))
     calibration_s = time.perf_counter() - c0 if cfg.profiles.mode == "physical" else 0.0
     validates = cfg.backend == "physics"
     items: list[tuple[Config, Cell, str, int, Team]] = [(cfg, c, LEARN, 0, teams[c]) for c in grid]
@@ -111,6 +116,7 @@ def project_experiment(cfg: Config, runs: int | None = None, workers: int | None
                            "runs": runs, "workers": workers, "cells": len(grid),
                            "strategies": strategies, "episodes_sampled": len(measured),
                            "sample_wall_s": sample_wall, "calibration_s": calibration_s,
+                           "calibration_given": None if calibration is None else str(calibration),
                            **_project(cfg, per_job, runs, workers, calibration_s)}
     by_runs = {n: _project(cfg, per_job, n, workers, calibration_s)
                for n in sorted({1, 10, 100, runs, cfg.experiment.runs})}
@@ -167,23 +173,27 @@ def _learn_s(cfg: Config, m: dict[str, Any], key: str) -> float:
 
 def _project_validation(cfg: Config, per_job: dict[tuple[tuple[float, int], str], list[dict[str, Any]]],
                         runs: int, workers: int, calibration_s: float) -> dict[str, Any]:
-    """Replay ``mrta validate-physics`` at ``runs`` runs per cell and variant: first the
-    learning phases (physics ones first) beside the runs that need no learned factors,
-    then ``policy_learner`` once per learning backend (mrta.experiment.validation)."""
-    grid, strategies = cells(cfg), list(cfg.experiment.strategies)
-    out: dict[str, Any] = {"command": "mrta validate-physics", "runs": runs}
+    """Replay ``mrta validate-physics`` at ``runs`` runs per cell and variant
+    (:func:`~mrta.experiment.variants.variant_list`): first one learning phase per learner,
+    model and backend (physics ones first; every one timed by the sampled learning episode
+    of its backend) beside the runs that need no learned factors, then every learner
+    variant (timed by the sampled ``policy_learner`` episode; ``known_state`` of either
+    family by the sampled ``known_state`` episode), in the validation's job order."""
+    grid = cells(cfg)
+    vlist = variant_list(cfg)
+    keys = learn_keys(cfg)
+    out: dict[str, Any] = {"command": "mrta validate-physics", "runs": runs,
+                           "variants": [v.name for v in vlist], "learning_phases": len(keys) * len(grid)}
     for key in ("wall_s", "cpu_s"):
         first: list[float] = []
-        for what in (LEARN, LEARN_KINEMATIC):
+        for place, _, _ in keys:
+            what = LEARN if place == cfg.backend else LEARN_KINEMATIC
             first += [_learn_s(cfg, per_job[((c.mu, c.n_poor), what)][0], key) for c in grid]
         second: list[float] = []
         for c in grid:
-            for s in strategies:
-                mean = statistics.fmean(m[key] for m in per_job[((c.mu, c.n_poor), s)])
-                if s == "policy_learner":
-                    second += [mean] * (2 * runs)  # learned on kinematic and on physics
-                else:
-                    first += [mean] * runs
+            for v in vlist:
+                mean = statistics.fmean(m[key] for m in per_job[((c.mu, c.n_poor), v.strategy)])
+                (second if v.learns else first).extend([mean] * runs)
         wall = calibration_s + schedule(first, workers) + schedule(second, workers)
         if key == "wall_s":
             out["projected_wall_s"] = wall

@@ -103,12 +103,22 @@ def test_profile_keys_are_validated(change: dict, message: str) -> None:
 
 
 def test_oracle_share() -> None:
+    from mrta.config import Config, config_from_dict
     from mrta.experiment.validation import oracle_share
+    from mrta.experiment.variants import variant_list
 
     sc = {"naive": {"score_mean": 10.0}, "known_state": {"score_mean": 14.0},
           "policy_learner@kinematic": {"score_mean": 13.0}, "policy_learner@physics": {"score_mean": 9.0}}
-    assert oracle_share(sc) == {"policy_learner@kinematic": 0.75, "policy_learner@physics": -0.25}
-    assert oracle_share({"naive": {"score_mean": 1.0}}) == {}
+    short = variant_list(Config())
+    assert oracle_share(sc, short) == {"policy_learner@kinematic": 0.75, "policy_learner@physics": -0.25}
+    assert oracle_share({"naive": {"score_mean": 1.0}}, short) == {}
+    # with both model families, each learner against its family's oracle
+    many = variant_list(config_from_dict({"experiment": {"models": ["scalar", "phases"]}}))
+    sc = {"naive": {"score_mean": 10.0}, "known_state": {"score_mean": 14.0},
+          "known_state+phases": {"score_mean": 12.0},
+          "pgrl+scalar@physics": {"score_mean": 13.0}, "pgrl+phases@physics": {"score_mean": 13.0}}
+    share = oracle_share(sc, many)
+    assert share["pgrl+scalar@physics"] == 0.75 and share["pgrl+phases@physics"] == 1.5
 
 
 def test_summary_reports_calibrated_true_factor_and_measured_ratio(tmp_path: Path) -> None:

@@ -177,12 +177,14 @@ def test_phase_models_are_validated() -> None:
 
 
 def test_the_calibrated_phase_fit_recovers_a_phase_model() -> None:
-    """Synthetic calibration legs (no physics): actual = g . components exactly."""
+    """Synthetic calibration legs (no physics): actual = g . components exactly (every
+    factor at least nominal, as a physical robot's are: see PHASE_FLOOR)."""
     cfg = Config()
+    true = np.array([1.4, 2.5, 1.3])
     legs = []
     for d, t, _ in _legs(12).tolist():
         comps = np.array([d, t, cfg.tasks.dwell])
         legs.append(Leg(d * cfg.robot.speed, t * cfg.robot.turn_rate, float(comps.sum()),
-                        float(TRUE_PHASES @ comps), 0.0))
-    assert phase_fit(cfg, legs) == pytest.approx(TRUE_PHASES.tolist(), abs=1e-9)
+                        float(true @ comps), 0.0))
+    assert phase_fit(cfg, legs) == pytest.approx(true.tolist(), abs=1e-9)
     assert phase_fit(cfg, []) is None
