@@ -140,3 +140,22 @@ def test_outside_decisions_book_the_rest_of_a_batch_after_a_failure() -> None:
     _same(plain, outside)
     assert plain.reauctions > 0 and plain.robot_failures == 2
     assert env_log.rows == plain_log.rows
+
+
+def test_robots_failing_in_one_batch_take_none_of_each_others_tasks() -> None:
+    """Two robots failing in one batch of events (one physics control step): the first
+    one's tasks are re-auctioned while the second has not been booked yet; it must not win
+    them (it could not take them: the episode used to stop with an error)."""
+    cfg = replace(Config(), **{"tasks.per_robot": 20})
+    cell = Cell(2.0, 2)
+    team = cell_team(cfg, cell)
+    merged = _TogetherFailing.merged
+    for run, (a, b) in enumerate(((1, 3), (0, 2), (4, 5), (3, 1))):
+        faults = (Fault(a, 200.0), Fault(b, 200.0))
+        scenario = make_scenario(cfg, team, generator(cfg.seed, "run", cell.mu, cell.n_poor, run),
+                                 faults=faults)
+        res = run_episode(cfg, scenario, team, "naive", _TogetherFailing(), None)
+        assert res.robot_failures == 2 and res.reauctions > 0
+        assert res.tasks_completed + res.tasks_failed == res.tasks_total
+        assert not [c for c in res.completions if c.robot in (a, b) and c.time > 200.0]
+    assert _TogetherFailing.merged > merged  # the failures did come in one batch

@@ -123,6 +123,8 @@ class Engine:
         stop after such a failure instead, keep the rest of the batch in ``backlog`` and
         return False: the caller auctions ``lost``, then calls again."""
         handle = self.handle
+        if len(events) > 1:
+            self._mark_failing(events)
         if not self.pausing:
             for ev in events:
                 handle(ev)
@@ -133,6 +135,16 @@ class Engine:
                 self.backlog = events[i + 1:]
                 return False
         return True
+
+    def _mark_failing(self, events: list[Event]) -> None:
+        """With two or more failures in one batch (one physics control step), every
+        robot failing in it is out before its first re-auction: none of them wins a task
+        the backend has already failed it without (batches with one failure: unchanged)."""
+        failing = [ev.robot for ev in events if isinstance(ev, Failure)]
+        if len(failing) > 1:
+            alive = self.allocation.alive
+            for robot in failing:
+                alive[robot] = False
 
     def _resume(self) -> bool:
         """Finish what a pause left: the backlog's events, then a pose sample now due."""
@@ -150,7 +162,10 @@ class Engine:
         if self.sample_dt is None and not self.pausing:  # the common case: run_episode, no poses
             handle = self.handle
             while backend.time < t:
-                for ev in backend.advance_to(t):
+                events = backend.advance_to(t)
+                if len(events) > 1:
+                    self._mark_failing(events)
+                for ev in events:
                     handle(ev)
             return True
         if self.backlog is not None and not self._resume():

@@ -93,9 +93,14 @@ def study(cfg: Config, runs: int, workers: int = 1, rows_out: Path | None = None
     jobs = [_Job(cfg, cell, teams[cell], s, k, learned.get(cell) if s == "policy_learner" else None)
             for k in range(runs) for cell in cells(cfg) for s in cfg.experiment.strategies]
     rows = []
+    t0 = time.perf_counter()
     with make_executor("local", workers, None) as ex:
         for row in ex.map_unordered(_episode, jobs):
             rows.append(row)
+            elapsed = time.perf_counter() - t0
+            log.info("failure study: %d of %d episodes (%s, run %d: %d failures), %.0f s, about "
+                     "%.0f s to go", len(rows), len(jobs), row["strategy"], row["run"],
+                     row["robot_failures"], elapsed, elapsed * (len(jobs) - len(rows)) / len(rows))
             if rows_out is not None:
                 with rows_out.open("a", encoding="utf-8") as f:
                     f.write(json.dumps(row) + "\n")

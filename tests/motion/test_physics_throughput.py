@@ -124,7 +124,9 @@ def test_dt_study_obstacle_world_keeps_poses_and_targets_clear() -> None:
 @pytest.mark.parametrize("kind", [
     pytest.param("weak_motor", marks=pytest.mark.xfail(
         strict=True, reason="open: with the resistive loads one weak_motor leg (0.0425 N m) "
-                            "takes 19 % longer at dt 1/60, control 30 Hz, than at 1/240")),
+                            "takes 16 % less time at dt 1/60 s with control at 30 Hz than at "
+                            "1/240 s (within 0.9 % with control every step: the control rate, "
+                            "not the step)")),
     "payload",
 ])
 def test_torque_limited_profiles_converge_at_profile_dt(kind: str) -> None:
