@@ -176,6 +176,9 @@ def test_overrides_are_read_as_set_reads_them() -> None:
         mrta.env.parallel_env("experiments/fig5.yaml", action_mode="bogus")
     with pytest.raises(MrtaError, match="nonsense: unknown key"):
         mrta.env.parallel_env(nonsense=1)
+    # a cost model the agents' one factor per teammate cannot express is refused, not ignored
+    with pytest.raises(MrtaError, match="learning.model: the environment's agents set one cost factor"):
+        mrta.env.parallel_env(**{"learning.model": "phases"})
 
 
 @pytest.mark.slow

@@ -19,7 +19,7 @@ from pettingzoo import ParallelEnv
 from mrta import api
 from mrta.auction.auctioneer import choose_winner
 from mrta.auction.strategies import Strategy
-from mrta.config import Config, EnvConfig, parse_value, replace
+from mrta.config import Config, ConfigError, EnvConfig, parse_value, replace
 from mrta.env.observe import Feedback, Observation, Observer
 from mrta.episode.engine import Auction, Choice, Engine, start_episode
 from mrta.experiment.cells import PHYSICAL_MU, Cell
@@ -69,6 +69,9 @@ class AuctionEnv(ParallelEnv[str, Observation, Action]):
     metadata = {"name": "mrta_auction_v0", "render_modes": [], "is_parallelizable": True}
 
     def __init__(self, cfg: Config) -> None:
+        if cfg.learning.model != "scalar":
+            raise ConfigError(f"learning.model: the environment's agents set one cost factor per "
+                              f"teammate (scalar); got {cfg.learning.model!r}")
         self.cfg = cfg
         self.render_mode = None
         self.n = cfg.team.n_robots
