@@ -40,7 +40,7 @@ from mrta.scenario import Team
 
 log = logging.getLogger(__name__)
 
-METRICS = ("recoveries", "robot_failures", "tasks_lost", "reauctions", "misses")
+METRICS = ("recoveries", "robot_failures", "failures_on_zones", "tasks_lost", "reauctions", "misses")
 
 
 @dataclass(frozen=True)
@@ -63,10 +63,13 @@ def _episode(job: _Job) -> dict[str, Any]:
     try:
         res = evaluation_run(cfg, job.cell, team, learned, job.strategy, job.run, backend)
         recoveries, misses = backend.recoveries, backend.misses  # type: ignore[attr-defined]
+        floor = cfg.arena.floor
+        on_zones = sum(w != floor for w in backend.failures_on)  # type: ignore[attr-defined]
     finally:
         backend.close()
     return {"n_poor": job.cell.n_poor, "strategy": job.strategy, "run": job.run,
             "recoveries": recoveries, "robot_failures": res.robot_failures,
+            "failures_on_zones": on_zones,
             "tasks_lost": res.tasks_failed, "reauctions": res.reauctions, "misses": misses,
             "score": res.score, "sim_time": res.sim_time, "wall_s": time.perf_counter() - t0}
 
@@ -114,7 +117,7 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     by = {s: [r for r in rows if r["strategy"] == s] for s in dict.fromkeys(r["strategy"] for r in rows)}
     naive = {(r["n_poor"], r["run"]): float(r["robot_failures"]) for r in by.get("naive", [])}
     for s, rs in by.items():
-        out[s] = {"episodes": len(rs), **{m: _ci([float(r[m]) for r in rs]) for m in METRICS}}
+        out[s] = {"episodes": len(rs), **{m: _ci([float(r.get(m, math.nan)) for r in rs]) for m in METRICS}}
         if naive and s != "naive":
             mine = {(r["n_poor"], r["run"]): float(r["robot_failures"]) for r in rs}
             keys = sorted(set(mine) & set(naive))
@@ -131,13 +134,15 @@ def report(summary: dict[str, dict[str, Any]]) -> str:
         return f"{v[0]:.2f} [{v[1]:.2f}, {v[2]:.2f}]"
 
     lines = ["| strategy | episodes | recoveries / episode | robot failures / episode | "
-             "failures minus naive (paired) | tasks lost / episode | re-auctions / episode | "
-             "missed arrivals / episode |", "|---|---|---|---|---|---|---|---|"]
+             "failures minus naive (paired) | failures on a surface zone / episode | tasks lost / "
+             "episode | re-auctions / episode | missed arrivals / episode |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for s, d in summary.items():
         diff = d.get("failures_minus_naive")
         dtxt = "–" if diff is None else (f"{diff['mean']:+.2f} [{diff['ci95'][0]:+.2f}, "
                                          f"{diff['ci95'][1]:+.2f}]")
         lines.append(f"| {s} | {d['episodes']} | {cell(d['recoveries'])} | "
-                     f"{cell(d['robot_failures'])} | {dtxt} | {cell(d['tasks_lost'])} | "
+                     f"{cell(d['robot_failures'])} | {dtxt} | {cell(d['failures_on_zones'])} | "
+                     f"{cell(d['tasks_lost'])} | "
                      f"{cell(d['reauctions'])} | {cell(d['misses'])} |")
     return "\n".join(lines)

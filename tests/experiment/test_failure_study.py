@@ -10,7 +10,8 @@ from mrta.experiment.failure_study import report, summarize
 
 def _row(strategy: str, run: int, failures: int, recoveries: int) -> dict[str, float | int | str]:
     return {"n_poor": 2, "strategy": strategy, "run": run, "recoveries": recoveries,
-            "robot_failures": failures, "tasks_lost": 0, "reauctions": 0, "misses": 0,
+            "robot_failures": failures, "failures_on_zones": 0, "tasks_lost": 0, "reauctions": 0,
+            "misses": 0,
             "sim_time": 100.0}
 
 

@@ -132,6 +132,7 @@ def test_disabled_wheels_are_detected_as_a_stall() -> None:
         fail = events[-1]
         assert isinstance(fail, Failure) and fail.robot == 0 and fail.reason == "stall"
         assert fail.task_ids == (0, 1)
+        assert b.failures_on == ["concrete"]  # the surface it stalled on (no zones here)
         assert 2.0 + 3.0 <= fail.time <= 2.0 + 3.0 + 0.5 and b.time == pytest.approx(fail.time)
         x0 = b.positions()[0, 0]
         assert 2.5 < x0 < 5.5  # drove ~2 s, then stopped

@@ -152,6 +152,7 @@ class PhysicsBackend:
         self.planner: PathPlanner | None = None  # the world's, plus failed robots' bodies
         self.recoveries = 0  # recoveries started this episode
         self.misses = 0  # believed arrivals where the robot was not there (odometry)
+        self.failures_on: list[str] = []  # per failure this episode: the surfaces under the robot
         self._radius = robot_radius
         self.walls = arena_walls
         self.urdf = urdf_model.resolve(self.robot.urdf or physics.urdf, root)
@@ -222,6 +223,7 @@ class PhysicsBackend:
         self._n = self.steps = self._busy = self._driving = 0
         self.skipped = 0.0
         self.recoveries = self.misses = 0
+        self.failures_on = []
         self.planner = world.world.planner if world.world is not None else None
         self.odometry = self._make_odometry(world)
 
@@ -759,11 +761,20 @@ class PhysicsBackend:
         bot.phase, bot.phases = rec.NONE, []
         self._send(bot, 0.0, 0.0)
         diffbot.allow_sleep(self._cid, bot.body, True)
-        log.info("robot %d failed at %.3f s (%s), %d tasks lost", i, t, reason, len(lost))
+        where = self._surfaces_under(bot)
+        self.failures_on.append(where)
+        log.info("robot %d failed at %.3f s (%s) on %s, %d tasks lost", i, t, reason, where, len(lost))
         events.append(Failure(t, i, reason, lost))
         if reason != "left_arena":
             self._add_body_obstacle(i)
         return True
+
+    def _surfaces_under(self, bot: _Bot) -> str:
+        """The surfaces under a robot's wheels and caster, e.g. ``concrete`` or
+        ``concrete+grass`` (the floor's name before the robot first touched ground)."""
+        surfaces = self.ground.surfaces if self.ground is not None else (profiles.DEFAULT_FLOOR,)
+        names = {surfaces[k].name for k in bot.state.contact if 0 <= k < len(surfaces)}
+        return "+".join(sorted(names)) or surfaces[0].name
 
     def _body_obstacle(self, i: int) -> Obstacle:
         """Robot ``i``'s body as a box obstacle: its collision-shape box at its true pose."""
