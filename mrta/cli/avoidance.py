@@ -43,7 +43,8 @@ def cmd_failure_study(args: argparse.Namespace) -> int:
         cfg = replace(cfg, **{"experiment.strategies": list(args.strategies)})
     t0 = time.perf_counter()
     rows_out = args.json.with_suffix(".rows.jsonl") if args.json is not None else None
-    rows = failure_study.study(cfg, runs, workers, rows_out)
+    rows = failure_study.study(cfg, runs, workers, rows_out,
+                               Path(args.calibration) if args.calibration else None)
     wall = time.perf_counter() - t0
     summary = failure_study.summarize(rows)
     sys.stdout.write(failure_study.report(summary) + f"\nwall {wall:.0f} s, {len(rows)} episodes\n")
@@ -63,6 +64,8 @@ def add_failure_study(sub: Any) -> None:
                     help="strategies to play (default: experiment.strategies)")
     sp.add_argument("--json", type=Path, default=None, metavar="PATH",
                     help="write the summary and every episode's row here")
+    sp.add_argument("--calibration", metavar="calibration.json",
+                    help="physical profiles: use this calibration instead of calibrating")
     sp.set_defaults(func=cmd_failure_study, backend=None)
 
 

@@ -81,13 +81,14 @@ def _ci(values: list[float]) -> tuple[float, float, float]:
     return m, m - half, m + half
 
 
-def study(cfg: Config, runs: int, workers: int = 1, rows_out: Path | None = None
-          ) -> list[dict[str, Any]]:
+def study(cfg: Config, runs: int, workers: int = 1, rows_out: Path | None = None,
+          calibration: Path | None = None) -> list[dict[str, Any]]:
     """Every (cell, strategy, run) episode; one row each (also appended to ``rows_out``,
-    one JSON line per episode as it ends, when given)."""
+    one JSON line per episode as it ends, when given). ``calibration``: a calibration.json
+    made for ``cfg`` to read instead of calibrating."""
 
     cfg = replace(cfg, **{"experiment.runs": runs})
-    teams = team_stage(cfg, calibrate_stage(cfg))
+    teams = team_stage(cfg, calibrate_stage(cfg, given=calibration))
     learned: dict[Cell, LearnedFactors] = {}
     if "policy_learner" in cfg.experiment.strategies:
         for cell in cells(cfg):
