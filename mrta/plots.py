@@ -33,7 +33,8 @@ def run_title(what: str, summary: dict[str, Any]) -> str:
     ``runs_per_group``; missing ones are left out)."""
     parts = [str(summary[k]) for k in ("name", "backend") if summary.get(k)]
     if summary.get("learner"):
-        parts.append(f"learner {summary['learner']}")
+        many = "," in str(summary["learner"])
+        parts.append(f"learner{'s' if many else ''} {summary['learner']}")
     if summary.get("runs_per_group"):
         runs = summary["runs_per_group"]
         parts.append(f"{runs} run{'s' if runs != 1 else ''} per cell and strategy")
@@ -79,7 +80,9 @@ def plot_fig5(summary: dict[str, Any], path: Path, title: str = "") -> Path:
     poors = sorted({g["n_poor"] for g in groups})
     strategies = list(dict.fromkeys(g["strategy"] for g in groups))
     colors = strategy_colors(strategies)
-    fig, axes = plt.subplots(1, len(mus), figsize=(5.2 * len(mus), 4), squeeze=False, sharey=True)
+    many = len(strategies) > 6  # the legend goes beside the panels, not over the bars
+    fig, axes = plt.subplots(1, len(mus), figsize=(5.2 * len(mus) + (3.6 if many else 0.0), 4),
+                             squeeze=False, sharey=True)
     width = 0.8 / max(len(strategies), 1)
     for ax, mu in zip(axes[0], mus):
         for j, s in enumerate(strategies):
@@ -99,8 +102,11 @@ def plot_fig5(summary: dict[str, Any], path: Path, title: str = "") -> Path:
         ax.grid(axis="y", alpha=0.3)
     axes[0][0].set_ylabel("average global score (reward / cost s)")
     lo, hi = axes[0][0].get_ylim()
-    axes[0][0].set_ylim(lo, hi * 1.25)  # head room: the legend sits above the bars
-    legend = axes[0][-1].legend(fontsize=8, loc="upper right", ncol=2)
+    if many:
+        legend = axes[0][-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), ncol=1)
+    else:
+        axes[0][0].set_ylim(lo, hi * 1.25)  # head room: the legend sits above the bars
+        legend = axes[0][-1].legend(fontsize=8, loc="upper right", ncol=2)
     _suptitle(fig, title or run_title("Task performance", summary))
     fig.tight_layout()
     # the PNG's Description names what the legend shows (read back by the plugin check)
@@ -186,7 +192,8 @@ def plot_validation(doc: dict[str, Any], path: Path, title: str = "") -> Path:
     evaluated variant on physics (mean +/- 1 std)."""
     cells_ = doc["cells"]
     n = len(cells_)
-    fig, axes = plt.subplots(n, 2, figsize=(11, 3.6 * n), squeeze=False,
+    many = any(len(c["scores"]) > 6 for c in cells_)  # slanted variant labels need height
+    fig, axes = plt.subplots(n, 2, figsize=(11, (4.8 if many else 3.6) * n), squeeze=False,
                              gridspec_kw={"width_ratios": [3, 2]})
     series = [("true_factor", "true f_i", "#444444"),
               ("theta_kinematic", "theta learned on kinematic", "#e07b39"),
@@ -202,8 +209,11 @@ def plot_validation(doc: dict[str, Any], path: Path, title: str = "") -> Path:
         ax.set_xticks(x, [f"r{r['robot']}" + ("*" if r["poor"] else "") for r in robots])
         ax.set_ylabel("cost factor")
         top = max(max(r[k] for k, _, _ in series if math.isfinite(r[k])) for r in robots)
-        ax.set_ylim(0.0, 1.4 * top)
-        ax.set_title(f"mu = {c['mu']:g}, {c['n_poor']} poor (*)", fontsize=10)
+        ax.set_ylim(0.0, (1.6 if many else 1.4) * top)
+        which = ""
+        if len(doc.get("learners", [])) * len(doc.get("models", [])) > 1:
+            which = f"; theta of {doc['learners'][0]} + {doc['models'][0]}"
+        ax.set_title(f"mu = {c['mu']:g}, {c['n_poor']} poor (*){which}", fontsize=10)
         ax.grid(axis="y", alpha=0.3)
         ax.legend(fontsize=7, ncol=2, loc="upper center")
         ax = axes[row][1]
@@ -212,7 +222,10 @@ def plot_validation(doc: dict[str, Any], path: Path, title: str = "") -> Path:
         ax.bar(np.arange(len(names)), [scores[s]["score_mean"] for s in names],
                yerr=[scores[s]["score_std"] for s in names], capsize=3,
                color=[strategy_colors(names)[s] for s in names])
-        ax.set_xticks(np.arange(len(names)), [s.replace("@", "\n@") for s in names], fontsize=7)
+        if len(names) > 6:  # many variants: slanted labels, one line each
+            ax.set_xticks(np.arange(len(names)), names, fontsize=7, rotation=40, ha="right")
+        else:
+            ax.set_xticks(np.arange(len(names)), [s.replace("@", "\n@") for s in names], fontsize=7)
         lo = min(scores[s]["score_mean"] - scores[s]["score_std"] for s in names)
         hi = max(scores[s]["score_mean"] + scores[s]["score_std"] for s in names)
         pad = max(hi - lo, 0.05 * abs(hi), 1e-6)
@@ -441,31 +454,54 @@ def plot_sweep(doc: dict[str, Any], path: Path) -> Path:
 
 
 def plot_oracle_gain(doc: dict[str, Any], path: Path, title: str = "") -> Path:
-    """Share of the oracle's gain over naive each learner variant recovers, per cell, with
-    its paired bootstrap 95 % CI (0 = naive, 1 = known_state)."""
+    """Per cell, left: each oracle's and each learner variant's score gain over naive
+    (x 10^3, paired bootstrap 95 % CI); right: the share of its oracle's gain the learner
+    recovers (0 = naive, 1 = the oracle) with its CI, drawn within [-2, 4] (an interval
+    reaching beyond ends in an arrow: a share is undefined where the oracle's own gain
+    spans 0)."""
     cells_ = [c for c in doc["cells"] if c.get("oracle_gain")]
-    variants_ = sorted({v for c in cells_ for v in c["oracle_gain"]})
-    fig, ax = plt.subplots(figsize=(8, 0.6 + 0.5 * max(1, len(cells_) * len(variants_))))
-    colors = {v: plt.get_cmap("tab10")(i % 10) for i, v in enumerate(variants_)}
-    y, labels = 0, []
+    rows: list[tuple[str, float, list[float], float | None, list[float] | None, Any]] = []
     for c in cells_:
-        for v in variants_:
-            g = c["oracle_gain"].get(v)
-            if g is None:
-                continue
-            lo, hi = g["share_ci95"]
-            share = g["share"]
-            if math.isfinite(share):
-                err = ([[share - lo], [hi - share]] if math.isfinite(lo) and math.isfinite(hi) else None)
-                ax.errorbar([share], [y], xerr=err, fmt="o", color=colors[v], capsize=4)
-            labels.append(f"mu {c['mu']:g}, {c['n_poor']} poor: {v} ({g['runs']} runs)")
-            y += 1
+        tag = f"mu {c['mu']:g}, {c['n_poor']} poor"
+        oracles: dict[str, dict[str, Any]] = {}
+        for g in c["oracle_gain"].values():
+            oracles.setdefault(g.get("oracle", "known_state"), g)
+        for name, g in oracles.items():
+            rows.append((f"{tag}: {name} (oracle)", g["oracle_gain"] * 1e3,
+                         [x * 1e3 for x in g["oracle_gain_ci95"]], None, None, "#555555"))
+        for i, (v, g) in enumerate(sorted(c["oracle_gain"].items())):
+            rows.append((f"{tag}: {v} ({g['runs']} runs)", g["gain"] * 1e3, [x * 1e3 for x in g["gain_ci95"]],
+                         g["share"], g["share_ci95"], plt.get_cmap("tab10")(i % 10)))
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 1.2 + 0.42 * max(1, len(rows))), sharey=True,
+                                 gridspec_kw={"width_ratios": [1.2, 1.0]})
+    lo_x, hi_x = -2.0, 4.0
+    for y, (_, gain, gci, share, sci, color) in enumerate(rows):
+        if math.isfinite(gain):
+            err = [[gain - gci[0]], [gci[1] - gain]] if all(map(math.isfinite, gci)) else None
+            ax.errorbar([gain], [y], xerr=err, fmt="s" if share is None else "o", color=color, capsize=4)
+        if share is None or sci is None or not math.isfinite(share):
+            continue
+        shown = min(max(share, lo_x), hi_x)
+        bx.plot([shown], [y], "o", color=color)
+        if all(map(math.isfinite, sci)):
+            a, b = max(sci[0], lo_x), min(sci[1], hi_x)
+            bx.plot([a, b], [y, y], color=color, lw=1.5)
+            for edge, beyond, marker in ((lo_x, sci[0] < lo_x, "<"), (hi_x, sci[1] > hi_x, ">")):
+                if beyond:
+                    bx.plot([edge], [y], marker, color=color)
+            if sci[0] < lo_x or sci[1] > hi_x:
+                bx.annotate(f"CI [{sci[0]:.3g}, {sci[1]:.3g}]", (hi_x, y), xytext=(-4, 6),
+                            textcoords="offset points", ha="right", fontsize=7, color=color)
     ax.axvline(0.0, color="#888888", lw=1)
-    ax.axvline(1.0, color="#444444", lw=1, ls="--")
-    ax.set_yticks(range(len(labels)), labels, fontsize=8)
+    ax.set_yticks(range(len(rows)), [r[0] for r in rows], fontsize=8)
     ax.invert_yaxis()
-    ax.set_xlabel("(learner - naive) / (known_state - naive): 0 = naive, 1 = the oracle")
+    ax.set_xlabel("score gain over naive (x 10^3), paired 95 % CI")
     ax.grid(axis="x", alpha=0.3)
+    bx.axvline(0.0, color="#888888", lw=1)
+    bx.axvline(1.0, color="#444444", lw=1, ls="--")
+    bx.set_xlim(lo_x - 0.2, hi_x + 0.2)
+    bx.set_xlabel("share of the oracle's gain, (L - N) / (O - N)")
+    bx.grid(axis="x", alpha=0.3)
     _suptitle(fig, title or "How much of the oracle's gain each learner recovers (paired bootstrap 95 % CI)",
               fontsize=10)
     fig.tight_layout()

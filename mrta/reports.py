@@ -51,7 +51,8 @@ def write_figures(cfg: Config, out: Path, summary: dict[str, Any]) -> list[Path]
         run_title,
     )
 
-    summary = {**summary, "n_robots": cfg.team.n_robots, "learner": cfg.learning.learner}
+    learners = ", ".join(cfg.experiment.learners) if cfg.experiment.learners else cfg.learning.learner
+    summary = {**summary, "n_robots": cfg.team.n_robots, "learner": learners}
     paths = [plot_fig5(summary, out / "fig5.png"),
              plot_reward(cfg.learning.reward.shape, cfg.learning.reward.width, out / "fig4b.png")]
     trace_path = out / "learning_trace.csv"
