@@ -120,20 +120,26 @@ def paired_table(summary: dict[str, Any]) -> str:
 
 
 def learning_panels(trace_path: Path) -> list[tuple[str, list[tuple[str, list[int], list[float], float]]]]:
-    """learning_trace.csv -> one panel per cell (and backend, when the file has that
-    column): (title, [(robot label, evaluations, thetas, true f_i)])."""
+    """learning_trace.csv -> one panel per cell (and backend, learner and model, when the
+    file has those columns): (title, [(robot label, evaluations, thetas, true f_i)])."""
     with trace_path.open(encoding="utf-8") as fh:
         rows = list(csv.DictReader(fh))
+
+    def key(r: dict[str, str]) -> tuple[str, ...]:
+        return (r.get("backend", ""), r.get("learner", ""), r.get("model", ""), r["mu"], r["n_poor"],
+                r["robot"])
+
     panels: dict[tuple[str, ...], list[tuple[str, list[int], list[float], float]]] = {}
-    for key in dict.fromkeys((r.get("backend", ""), r["mu"], r["n_poor"], r["robot"]) for r in rows):
-        sel = [r for r in rows if (r.get("backend", ""), r["mu"], r["n_poor"], r["robot"]) == key]
+    for k in dict.fromkeys(key(r) for r in rows):
+        sel = [r for r in rows if key(r) == k]
         f = float(sel[0]["true_factor"])
-        panels.setdefault(key[:3], []).append(
-            (f"robot {key[3]} (f={f:.2f})", [int(r["evaluation"]) for r in sel],
+        panels.setdefault(k[:5], []).append(
+            (f"robot {k[5]} (f={f:.2f})", [int(r["evaluation"]) for r in sel],
              [float(r["theta"]) for r in sel], f))
-    return [(f"mu={float(mu):g}, {poor} poor" + (f", learned on {b}" if b else ""),
+    return [(f"mu={float(mu):g}, {poor} poor" + (f", learned on {b}" if b else "")
+             + (f" ({lr} + {m})" if lr else ""),
              sorted(traces, key=lambda t: int(t[0].split()[1])))
-            for (b, mu, poor), traces in panels.items()]
+            for (b, lr, m, mu, poor), traces in panels.items()]
 
 
 def _learned_for(cfg: Config, cell: Cell, learned_path: Path | None,

@@ -176,6 +176,7 @@ def _stats(values: list[float]) -> tuple[float, float]:
 
 
 PHASE_FLOOR = 1.0  # no phase factor below this: see phase_fit
+PHASE_FIT = ("lsq_linear", PHASE_FLOOR)  # how phase_fit fits (part of a saved calibration's key)
 
 
 def phase_fit(cfg: Config, legs: Sequence[Leg]) -> list[float] | None:
@@ -199,7 +200,7 @@ def phase_fit(cfg: Config, legs: Sequence[Leg]) -> list[float] | None:
     u = u / u.sum(axis=1, keepdims=True)
     ratios = np.array([leg.ratio for leg in legs])
     present = u.max(axis=0) > 1e-9
-    g = np.full(3, float(ratios.mean()))
+    g = np.full(3, max(float(ratios.mean()), PHASE_FLOOR))
     g[present] = lsq_linear(u[:, present], ratios, bounds=(PHASE_FLOOR, np.inf)).x
     return [float(x) for x in g]
 

@@ -17,7 +17,7 @@ from typing import Any
 
 import yaml
 
-from mrta.config import Config, dump_config, replace
+from mrta.config import Config, config_from_dict, dump_config, replace
 from mrta.errors import MrtaError
 from mrta.experiment.store import RunStore, atomic_write
 
@@ -45,6 +45,17 @@ def _stored_runs(text: str) -> int | None:
     return runs if isinstance(runs, int) and not isinstance(runs, bool) else None
 
 
+def _with_defaults(text: str, source: str) -> str | None:
+    """A stored config.yaml dumped again with today's defaults filled in (keys added
+    since it was written take their defaults, as when it was first read); None when it no
+    longer reads as a config."""
+    try:
+        doc = yaml.safe_load(text)
+        return dump_config(config_from_dict(doc if isinstance(doc, dict) else {}, source))
+    except (yaml.YAMLError, MrtaError, ValueError, TypeError):
+        return None
+
+
 def prepare_out(cfg: Config, out: Path) -> None:
     """Create ``out`` or check that it holds results of this config (extending it to a
     larger ``experiment.runs``); :class:`MrtaError` otherwise, nothing written."""
@@ -55,6 +66,9 @@ def prepare_out(cfg: Config, out: Path) -> None:
         atomic_write(existing, text)
         return
     old = existing.read_text(encoding="utf-8")
+    if old == text:
+        return
+    old = _with_defaults(old, str(existing)) or old  # a folder written before a new config key
     if old == text:
         return
     runs, old_runs = cfg.experiment.runs, _stored_runs(old)

@@ -30,6 +30,7 @@ from mrta.config import Config, RobotProfile, calibration_leg_max, replace
 from mrta.errors import MrtaError
 from mrta.experiment import severity
 from mrta.experiment.calibration import (
+    PHASE_FIT,
     calibration_fingerprint,
     drive_legs,
     summarize_robot,
@@ -64,9 +65,10 @@ def load_calibration(cfg: Config, path: Path) -> Calibration:
 
 def calibration_key(cfg: Config) -> str:
     """What a saved calibration.json must match: the config's
-    :func:`~mrta.experiment.calibration.calibration_fingerprint` and, with
-    ``profiles.target_ratio``, the target solver's brackets and tolerances."""
-    base = calibration_fingerprint(cfg)
+    :func:`~mrta.experiment.calibration.calibration_fingerprint`, how the phase fit is made
+    (:data:`~mrta.experiment.calibration.PHASE_FIT`: files of the unbounded fit are not
+    reused) and, with ``profiles.target_ratio``, the target solver's brackets and tolerances."""
+    base = hashlib.sha256(json.dumps([calibration_fingerprint(cfg), PHASE_FIT]).encode()).hexdigest()
     if cfg.profiles.target_ratio is None:
         return base
     solver = json.dumps([base, severity.NOMINAL_VALUE, severity.FALLING_LIMIT, severity.TARGET_TOL,

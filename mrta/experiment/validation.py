@@ -130,8 +130,11 @@ def run_validation(cfg: Config, out: Path, workers: int | None = None, executor:
     ``calibration``: a calibration.json to read instead of the calibrate stage's."""
     t0 = time.perf_counter()
     with open_results(cfg, out) as (store, rows):
-        teams = team_stage(cfg, calibrate_stage(cfg, out, calibration))  # stages: calibrate, teams
         learned = _load_learned(out / "learned_factors.json", cfg)
+        if learned and set(learned) != {(k, c) for k in learn_keys(cfg) for c in cells(cfg)}:
+            raise MrtaError(f"{out / 'learned_factors.json'}: learned for other learners, models "
+                            "or cells than this config compares; move it away to learn again")
+        teams = team_stage(cfg, calibrate_stage(cfg, out, calibration))  # stages: calibrate, teams
         n_workers = workers or cfg.experiment.workers or default_workers()
         with make_executor(executor, n_workers, address) as ex:
             # phase 1: learning phases (physics ones first: the longest) next to the
@@ -152,9 +155,6 @@ def run_validation(cfg: Config, out: Path, workers: int | None = None, executor:
             if not learned:
                 learned = fresh
                 _save_learned(cfg, out, learned)
-            elif set(learned) != {(k, c) for k in learn_keys(cfg) for c in cells(cfg)}:
-                raise MrtaError(f"{out / 'learned_factors.json'}: learned for other learners or "
-                                "models than this config compares; move it away to learn again")
             for _, row in ex.map_unordered(_job, _eval_jobs(cfg, learned, set(rows), need_learned=True,
                                                           teams=teams)):
                 store.append([row])

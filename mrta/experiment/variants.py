@@ -147,8 +147,8 @@ def cause_table(rows: list[dict[str, Any]], team: Team, seed: int = 0,
     of the squared leg-time error (against the nominal estimate) that the calibrated
     scalar achieves, with a BCa bootstrap 95 % CI over runs (the unit: a run's legs of
     that cause's robots), the rms errors (s) and the verdict ``scalar suffices`` (share
-    >= 0.9: ``yes``; CI wholly below: ``no``; point below, CI reaching 0.9: ``no (CI
-    reaches 0.9)``)."""
+    >= 0.9: ``yes``, qualified when the CI reaches below 0.9; below: ``no``, qualified when
+    the CI reaches 0.9; ``n/a`` without legs or when the phase model gains nothing)."""
     from scipy.stats import bootstrap  # lazy: scipy.stats costs ~0.3 s at import
 
     causes: dict[str, list[int]] = {}
@@ -192,9 +192,12 @@ def cause_table(rows: list[dict[str, Any]], team: Team, seed: int = 0,
                 entry["share_ci95"] = ci if all(math.isfinite(x) for x in ci) else [math.nan, math.nan]
             except ValueError:  # degenerate sample
                 pass
-        phase_gain = float(arr[:, 1].sum() - arr[:, 3].sum()) if legs else math.nan
-        entry["scalar_suffices"] = (_verdict(entry["share"], entry["share_ci95"]) if phase_gain > 0
-                                    else "n/a (the phase model is no better than the nominal estimate)")
+        if not legs:
+            entry["scalar_suffices"] = "n/a (no legs with phase components)"
+        elif float(arr[:, 1].sum() - arr[:, 3].sum()) <= 0:
+            entry["scalar_suffices"] = "n/a (the phase model is no better than the nominal estimate)"
+        else:
+            entry["scalar_suffices"] = _verdict(entry["share"], entry["share_ci95"])
         out.append(entry)
     return out
 
@@ -203,5 +206,5 @@ def _verdict(share: float, ci: list[float]) -> str:
     if not math.isfinite(share):
         return "n/a"
     if share >= SUFFICES:
-        return "yes"
+        return "yes (CI reaches below 0.9)" if math.isfinite(ci[0]) and ci[0] < SUFFICES else "yes"
     return "no (CI reaches 0.9)" if math.isfinite(ci[1]) and ci[1] >= SUFFICES else "no"

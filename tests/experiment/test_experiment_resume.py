@@ -82,6 +82,27 @@ def test_different_config_is_refused(tmp_path: Path, reference: Path) -> None:
     assert (reference / "runs.jsonl").read_bytes() == before
 
 
+def test_a_folder_written_before_a_new_config_key_resumes(tiny_yaml: Path, tmp_path: Path,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    """A config.yaml without keys added since (here experiment.learners and .models) is the
+    same config with their defaults: the folder resumes; a real difference is still refused."""
+    import yaml
+
+    cfg = load_config(tiny_yaml)
+    out = tmp_path / "out"
+    runner.run_experiment(cfg, out, workers=1, progress=False)
+    stored = yaml.safe_load((out / "config.yaml").read_text())
+    del stored["experiment"]["learners"], stored["experiment"]["models"]
+    (out / "config.yaml").write_text(yaml.safe_dump(stored))
+    done = _count_runs(monkeypatch)
+    runner.run_experiment(cfg, out, workers=1, progress=False)  # nothing left to do
+    assert done == []
+    stored["experiment"]["n_poor"] = [2]
+    (out / "config.yaml").write_text(yaml.safe_dump(stored))
+    with pytest.raises(MrtaError, match="holds results of a different config"):
+        runner.run_experiment(cfg, out, workers=1, progress=False)
+
+
 def test_corrupt_store_stops_the_sweep(tiny_yaml: Path, tmp_path: Path) -> None:
     cfg = load_config(tiny_yaml)
     out = tmp_path / "out"

@@ -139,6 +139,17 @@ def test_the_saved_calibration_is_keyed_by_the_solver(monkeypatch: pytest.Monkey
     assert calibration_key(cfg) != key
 
 
+def test_the_saved_calibration_is_keyed_by_the_phase_fit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A calibration.json of another phase-fit method (the unbounded one before) is not reused."""
+    import mrta.experiment.stages as stages
+
+    for cfg in (config_from_dict(DOC), replace(config_from_dict(DOC), **{"profiles.target_ratio": None})):
+        key = calibration_key(cfg)
+        monkeypatch.setattr(stages, "PHASE_FIT", ("lstsq", None))
+        assert calibration_key(cfg) != key
+        monkeypatch.undo()
+
+
 def test_calibration_solves_the_target_and_the_team_is_built_from_it(tmp_path: Path) -> None:
     """In physics: calibration.json holds the target, the solved value and the achieved
     ratio on the full legs; the team's true factor is the achieved ratio; the same seed

@@ -14,7 +14,7 @@ import yaml
 from mrta.cli import main
 from mrta.config import Config, RobotProfile, config_from_dict, load_config, replace
 from mrta.experiment.calibration import PHASE_FLOOR, Leg, phase_fit
-from mrta.experiment.projection import LEARN, LEARN_KINEMATIC, _project_validation
+from mrta.experiment.projection import LEARN, LEARN_KINEMATIC, _project_validation, schedule
 from mrta.experiment.variants import cause_table, leg_errors, oracle_of, variant_list
 from mrta.records import CompletionRecord, EpisodeResult
 from mrta.rng import generator
@@ -98,6 +98,9 @@ def test_episodes_without_phase_components_give_no_leg_errors() -> None:
     for rec in res.completions:
         rec.leg_components = None
     assert leg_errors(res, _team()) == {}
+    # a validation without phase pricing has no legs to judge: said so, not "no better"
+    causes = cause_table([{"strategy": "naive", "run": 0}], _team())
+    assert {e["scalar_suffices"] for e in causes} == {"n/a (no legs with phase components)"}
 
 
 def test_the_phase_fit_prices_no_phase_faster_than_nominal() -> None:
@@ -135,7 +138,7 @@ def test_a_many_variant_validation_learns_and_evaluates_each(tmp_path: Path) -> 
     doc = yaml.safe_load(TINY.read_text())
     doc.update(backend="physics", team={"n_robots": 3}, tasks={"per_robot": 2},
                learning={"learning_auctions": 6})
-    doc["experiment"].update(MANY["experiment"], runs=3, workers=2)
+    doc["experiment"].update(MANY["experiment"], runs=2, workers=2)
     path = tmp_path / "v.yaml"
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
     out = tmp_path / "out"
@@ -143,7 +146,7 @@ def test_a_many_variant_validation_learns_and_evaluates_each(tmp_path: Path) -> 
     v = json.loads((out / "validation.json").read_text())
     (cell,) = v["cells"]
     names = [x.name for x in variant_list(load_config(path))]
-    assert set(cell["scores"]) == set(names) and all(s["runs"] == 3 for s in cell["scores"].values())
+    assert set(cell["scores"]) == set(names) and all(s["runs"] == 2 for s in cell["scores"].values())
     assert {g["oracle"] for g in cell["oracle_gain"].values()} == {"known_state", "known_state+phases"}
     assert len(cell["oracle_gain"]) == 8
     learned = json.loads((out / "learned_factors.json").read_text())["cells"]
@@ -156,13 +159,13 @@ def test_a_many_variant_validation_learns_and_evaluates_each(tmp_path: Path) -> 
     priced = {r["strategy"] for r in rows if r.get("leg_err_n")}
     assert "known_state+phases" in priced and "naive" not in priced
     assert "leg_err_n" not in (out / "runs.csv").read_text()
-    # resuming with other learners refuses the stored learned factors
+    # learned factors of other learners are refused before anything runs
     doc["experiment"]["learners"] = ["pgrl"]
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
-    assert main(["-q", "validate-physics", str(path), "--out", str(tmp_path / "out2")]) == 0
+    (tmp_path / "out2").mkdir()
     (tmp_path / "out2" / "learned_factors.json").write_text((out / "learned_factors.json").read_text())
-    (tmp_path / "out2" / "runs.jsonl").unlink()
     assert main(["-q", "validate-physics", str(path), "--out", str(tmp_path / "out2")]) == 2
+    assert not (tmp_path / "out2" / "runs.jsonl").exists() or not (tmp_path / "out2" / "runs.jsonl").read_text()
 
 
 def test_the_projection_counts_every_learning_phase_and_variant() -> None:
@@ -182,3 +185,25 @@ def test_the_projection_counts_every_learning_phase_and_variant() -> None:
     assert v["projected_wall_s"] == pytest.approx(expect)
     assert v["core_hours"] * 3600 == pytest.approx(expect)
     assert math.isfinite(v["projected_wall_s_cpu"])
+    # on 2 workers: the learning phases (physics first) with the runs that need no learned
+    # factors, then the learner variants, each batch list-scheduled in the validation's order
+    per_job[(cell, "naive")] = [{"wall_s": 7.0, "cpu_s": 7.0}]
+    per_job[(cell, "known_state")] = [{"wall_s": 20.0, "cpu_s": 20.0}]
+    two = _project_validation(cfg, per_job, runs=1, workers=2, calibration_s=0.0)
+    first = [10.0] * 4 + [1.0] * 4 + [7.0, 20.0, 20.0]
+    assert two["projected_wall_s"] == pytest.approx(schedule(first, 2) + schedule([3.0] * 8, 2))
+    assert two["projected_wall_s"] != pytest.approx(schedule(first + [3.0] * 8, 2))
+
+
+def test_fig4a_panels_keep_each_learner_and_model_apart(tmp_path: Path) -> None:
+    from mrta.reports import learning_panels
+
+    trace = tmp_path / "learning_trace.csv"
+    rows = ["backend,learner,model,mu,n_poor,robot,evaluation,theta,true_factor"]
+    for learner, model, theta in (("pgrl", "scalar", 1.5), ("running_mean", "phases", 3.0)):
+        rows += [f"physics,{learner},{model},1.0,4,0,{e},{theta},3.2" for e in (1, 2)]
+    trace.write_text("\n".join(rows) + "\n")
+    panels = learning_panels(trace)
+    assert [title for title, _ in panels] == ["mu=1, 4 poor, learned on physics (pgrl + scalar)",
+                                              "mu=1, 4 poor, learned on physics (running_mean + phases)"]
+    assert [traces[0][2] for _, traces in panels] == [[1.5, 1.5], [3.0, 3.0]]
