@@ -93,7 +93,9 @@ class Engine:
         self.pausing = False  # decisions() runs: stop at a failure instead of re-auctioning
         self.backlog: list[Event] | None = None  # paused: the batch's events after the failure
         # phase models: each head leg's nominal (drive, turn, dwell) s, and how to price them
-        self.phase_legs = self.learner_bank is not None and self.learner_bank.model == "phases"
+        # (also kept on the completion records when the strategy prices phase models)
+        self.phase_legs = ((self.learner_bank is not None and self.learner_bank.model == "phases")
+                           or strategy.adjust_components is not None)
         self.leg_parts: list[Components | None] = [None] * self.n_robots
         self.components = self.allocation.components
         self.motions = self.allocation.motions  # per robot its nominal motion model
@@ -121,6 +123,8 @@ class Engine:
         stop after such a failure instead, keep the rest of the batch in ``backlog`` and
         return False: the caller auctions ``lost``, then calls again."""
         handle = self.handle
+        if len(events) > 1:
+            self._mark_failing(events)
         if not self.pausing:
             for ev in events:
                 handle(ev)
@@ -131,6 +135,16 @@ class Engine:
                 self.backlog = events[i + 1:]
                 return False
         return True
+
+    def _mark_failing(self, events: list[Event]) -> None:
+        """With two or more failures in one batch (one physics control step), every
+        robot failing in it is out before its first re-auction: none of them wins a task
+        the backend has already failed it without (batches with one failure: unchanged)."""
+        failing = [ev.robot for ev in events if isinstance(ev, Failure)]
+        if len(failing) > 1:
+            alive = self.allocation.alive
+            for robot in failing:
+                alive[robot] = False
 
     def _resume(self) -> bool:
         """Finish what a pause left: the backlog's events, then a pose sample now due."""
@@ -148,7 +162,10 @@ class Engine:
         if self.sample_dt is None and not self.pausing:  # the common case: run_episode, no poses
             handle = self.handle
             while backend.time < t:
-                for ev in backend.advance_to(t):
+                events = backend.advance_to(t)
+                if len(events) > 1:
+                    self._mark_failing(events)
+                for ev in events:
                     handle(ev)
             return True
         if self.backlog is not None and not self._resume():
@@ -223,6 +240,8 @@ class Engine:
             parts, head = self.leg_parts[robot], plan.tasks[0] if plan.tasks else None
             self.leg_parts[robot] = None if head is None else self.components(
                 task.x, task.y, arrival_yaw, head.x, head.y, head.dwell, self.motions[robot])[0]
+            if leg is not None:
+                rec.leg_components = parts
         bank = self.learner_bank
         if bank is not None and leg is not None and leg[1] > 0:
             # observed cost factor (paper Fig. 3): the robot's own execution of this task,

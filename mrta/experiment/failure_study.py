@@ -40,7 +40,7 @@ from mrta.scenario import Team
 
 log = logging.getLogger(__name__)
 
-METRICS = ("recoveries", "robot_failures", "tasks_lost", "reauctions", "misses")
+METRICS = ("recoveries", "robot_failures", "failures_on_zones", "tasks_lost", "reauctions", "misses")
 
 
 @dataclass(frozen=True)
@@ -63,10 +63,13 @@ def _episode(job: _Job) -> dict[str, Any]:
     try:
         res = evaluation_run(cfg, job.cell, team, learned, job.strategy, job.run, backend)
         recoveries, misses = backend.recoveries, backend.misses  # type: ignore[attr-defined]
+        floor = cfg.arena.floor
+        on_zones = sum(w != floor for w in backend.failures_on)  # type: ignore[attr-defined]
     finally:
         backend.close()
     return {"n_poor": job.cell.n_poor, "strategy": job.strategy, "run": job.run,
             "recoveries": recoveries, "robot_failures": res.robot_failures,
+            "failures_on_zones": on_zones,
             "tasks_lost": res.tasks_failed, "reauctions": res.reauctions, "misses": misses,
             "score": res.score, "sim_time": res.sim_time, "wall_s": time.perf_counter() - t0}
 
@@ -78,13 +81,14 @@ def _ci(values: list[float]) -> tuple[float, float, float]:
     return m, m - half, m + half
 
 
-def study(cfg: Config, runs: int, workers: int = 1, rows_out: Path | None = None
-          ) -> list[dict[str, Any]]:
+def study(cfg: Config, runs: int, workers: int = 1, rows_out: Path | None = None,
+          calibration: Path | None = None) -> list[dict[str, Any]]:
     """Every (cell, strategy, run) episode; one row each (also appended to ``rows_out``,
-    one JSON line per episode as it ends, when given)."""
+    one JSON line per episode as it ends, when given). ``calibration``: a calibration.json
+    made for ``cfg`` to read instead of calibrating."""
 
     cfg = replace(cfg, **{"experiment.runs": runs})
-    teams = team_stage(cfg, calibrate_stage(cfg))
+    teams = team_stage(cfg, calibrate_stage(cfg, given=calibration))
     learned: dict[Cell, LearnedFactors] = {}
     if "policy_learner" in cfg.experiment.strategies:
         for cell in cells(cfg):
@@ -93,9 +97,14 @@ def study(cfg: Config, runs: int, workers: int = 1, rows_out: Path | None = None
     jobs = [_Job(cfg, cell, teams[cell], s, k, learned.get(cell) if s == "policy_learner" else None)
             for k in range(runs) for cell in cells(cfg) for s in cfg.experiment.strategies]
     rows = []
+    t0 = time.perf_counter()
     with make_executor("local", workers, None) as ex:
         for row in ex.map_unordered(_episode, jobs):
             rows.append(row)
+            elapsed = time.perf_counter() - t0
+            log.info("failure study: %d of %d episodes (%s, run %d: %d failures), %.0f s, about "
+                     "%.0f s to go", len(rows), len(jobs), row["strategy"], row["run"],
+                     row["robot_failures"], elapsed, elapsed * (len(jobs) - len(rows)) / len(rows))
             if rows_out is not None:
                 with rows_out.open("a", encoding="utf-8") as f:
                     f.write(json.dumps(row) + "\n")
@@ -109,7 +118,7 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     by = {s: [r for r in rows if r["strategy"] == s] for s in dict.fromkeys(r["strategy"] for r in rows)}
     naive = {(r["n_poor"], r["run"]): float(r["robot_failures"]) for r in by.get("naive", [])}
     for s, rs in by.items():
-        out[s] = {"episodes": len(rs), **{m: _ci([float(r[m]) for r in rs]) for m in METRICS}}
+        out[s] = {"episodes": len(rs), **{m: _ci([float(r.get(m, math.nan)) for r in rs]) for m in METRICS}}
         if naive and s != "naive":
             mine = {(r["n_poor"], r["run"]): float(r["robot_failures"]) for r in rs}
             keys = sorted(set(mine) & set(naive))
@@ -126,13 +135,15 @@ def report(summary: dict[str, dict[str, Any]]) -> str:
         return f"{v[0]:.2f} [{v[1]:.2f}, {v[2]:.2f}]"
 
     lines = ["| strategy | episodes | recoveries / episode | robot failures / episode | "
-             "failures minus naive (paired) | tasks lost / episode | re-auctions / episode | "
-             "missed arrivals / episode |", "|---|---|---|---|---|---|---|---|"]
+             "failures minus naive (paired) | failures on a surface zone / episode | tasks lost / "
+             "episode | re-auctions / episode | missed arrivals / episode |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for s, d in summary.items():
         diff = d.get("failures_minus_naive")
         dtxt = "–" if diff is None else (f"{diff['mean']:+.2f} [{diff['ci95'][0]:+.2f}, "
                                          f"{diff['ci95'][1]:+.2f}]")
         lines.append(f"| {s} | {d['episodes']} | {cell(d['recoveries'])} | "
-                     f"{cell(d['robot_failures'])} | {dtxt} | {cell(d['tasks_lost'])} | "
+                     f"{cell(d['robot_failures'])} | {dtxt} | {cell(d['failures_on_zones'])} | "
+                     f"{cell(d['tasks_lost'])} | "
                      f"{cell(d['reauctions'])} | {cell(d['misses'])} |")
     return "\n".join(lines)
