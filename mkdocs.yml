@@ -67,7 +67,7 @@ nav:
       - Learning and drift: results/learning.md
       - Calibration: results/calibration.md
       - Realistic experiment: results/realistic.md
-      - Validation (earlier model): results/validation.md
+      - Validation: results/validation.md
   - Performance and Ray: performance.md
   - Extending mrta: extending.md
   - Multi-agent RL environment: rl.md
