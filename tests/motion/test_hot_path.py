@@ -14,6 +14,7 @@ from mrta.motion.base import MotionParams, Task, WorldSpec
 from mrta.motion.physics import PhysicsBackend
 from mrta.motion.physics.backend import DRIVE
 from mrta.motion.physics.controller import ControllerGains, DriveGeometry, control, reads_yaw_rate
+from mrta.motion.physics.diffbot import axle_pose
 from mrta.motion.physics.motor import DCMotor, LinearBattery, Thermal, WheelDrive
 from mrta.motion.physics.odometry import NORMALS_BLOCK, Odometry, _Normals
 from mrta.world.surfaces import CELL, make_ground
@@ -207,3 +208,61 @@ def test_yaw_rate_is_read_only_when_the_controller_uses_it() -> None:
             skipped += 1
             assert with_rate == control(x, y, yaw, tx, ty, True, 1.5, gains, geom, 0.0)
     assert skipped > 5000 and used > 1000  # both sides of turn_exit, the rate mattering
+
+
+def test_poses_are_read_again_after_a_step_or_a_placement() -> None:
+    """The once-per-step cache of a robot's axle pose follows the physics: after a step,
+    and after a placement without a step, it holds what PyBullet reports now."""
+    backend = PhysicsBackend(PhysicsConfig())
+
+    def fresh() -> tuple[float, float, float]:
+        pos, orn = p.getBasePositionAndOrientation(bot.body, physicsClientId=backend._cid)  # noqa: SLF001
+        x, y, yaw, _ = axle_pose(pos, orn, bot.model.com_offset)
+        return x, y, yaw
+
+    try:
+        world = WorldSpec(np.array([[5.0, 5.0, 0.0]]), np.ones((1, 1)), 10.0, MotionParams())
+        backend.reset(world)
+        backend.assign(0, Task(0, 0, 9.0, 5.0, 1.0, 0.0), 0)
+        backend.advance_to(1.0)  # driving: the body moves
+        bot = backend._bots[0]  # noqa: SLF001 - the cache under test
+        before = backend._pose(0)  # noqa: SLF001
+        assert before == fresh()
+        backend.advance_to(1.0 + 2 * backend.dt)
+        now = backend._pose(0)  # noqa: SLF001
+        assert now == fresh() and now[0] != before[0]  # it drove on between the two reads
+        backend._place(bot, 3.0, 2.0, 1.0)  # noqa: SLF001 - no step
+        assert backend._pose(0) == fresh()  # noqa: SLF001
+        assert abs(backend._pose(0)[0] - 3.0) < 1e-9  # noqa: SLF001
+    finally:
+        backend.close()
+
+
+def test_orca_due_says_which_update_runs_an_orca_step() -> None:
+    """Yielding.due (the backend builds the standing mask only then) is True before exactly
+    the apply() calls that run an ORCA step, on two robots driving through each other."""
+    backend = PhysicsBackend(PhysicsConfig(avoidance="orca", robot_collisions=True))
+    calls: list[tuple[bool, bool]] = []
+    try:
+        world = WorldSpec(np.array([[2.0, 5.0, 0.0], [8.0, 5.1, math.pi]]), np.ones((2, 2)), 10.0,
+                          MotionParams())
+        backend.reset(world)
+        yielding = backend._yielding  # noqa: SLF001 - the schedule under test
+        assert yielding is not None
+        apply = yielding.apply
+
+        def checked(*args, **kwargs):  # type: ignore[no-untyped-def]
+            due = yielding.due
+            out = apply(*args, **kwargs)
+            calls.append((due, yielding._tick == 0))  # noqa: SLF001 - tick 0: an ORCA step ran
+            return out
+
+        yielding.apply = checked  # type: ignore[method-assign]
+        backend.assign(0, Task(0, 0, 8.0, 5.0, 1.0, 0.0), 0)
+        backend.assign(1, Task(1, 1, 2.0, 5.0, 1.0, 0.0), 0)
+        backend.run_until_idle(60.0)
+    finally:
+        backend.close()
+    assert all(due == stepped for due, stepped in calls)
+    assert sum(due for due, _ in calls) > 20 and sum(not due for due, _ in calls) > 40
+    assert yielding.updates > 5  # ORCA engaged while they passed

@@ -81,7 +81,7 @@ class _Bot:
                  "profiled", "path", "wp", "rest", "disturbed", "omega", "stale", "tracking",
                  "recoveries", "phases", "phase", "phase_until", "held", "model", "joints",
                  "drive_joints", "gains", "inv_speed", "inv_turn", "js", "js_at", "placed",
-                 "flat_cell", "geom", "ox", "oy")
+                 "flat_cell", "geom", "ox", "oy", "pose", "pose_at")
 
     def __init__(self, body: int, state: profiles.BodyState, profiled: bool,
                  model: diffbot.RobotModel) -> None:
@@ -131,6 +131,10 @@ class _Bot:
         # contact update, when that cell and its neighbours are one surface and the contacts
         # are set to it (None: otherwise): while the centre stays in it nothing can change
         self.flat_cell: tuple[int, int] | None = None
+        # the axle pose (x m, y m, yaw rad) read at physics step pose_at (-1: none): the
+        # body cannot move without a step, a placement or a fault, which clear it
+        self.pose = (0.0, 0.0, 0.0)
+        self.pose_at = -1
 
 
 class PhysicsBackend:
@@ -474,7 +478,7 @@ class PhysicsBackend:
         cid, steps, odo, no_phase = self._cid, self.steps, self.odometry, rec.NONE
         lo, hi, tol, cos_tip, stall, collide, check, reach, zones = self._loop
         get_pose, atan2, cos, sin = p.getBasePositionAndOrientation, math.atan2, math.cos, math.sin
-        get_vel = p.getBaseVelocity
+        get_vel, get_joints = p.getBaseVelocity, p.getJointStates
         failed = False
         yielding, unwatched = self._yielding, self._rest_unwatched
         # with avoidance the commands are decided after the loop, from each robot's base
@@ -522,8 +526,11 @@ class PhysicsBackend:
                 if not (-knee <= left <= knee and -knee <= right <= knee):
                     # _drive_law of a fixed supply, inlined: limits at the measured speeds;
                     # the command is re-sent below when they moved (it is driving)
-                    js = bot.js if bot.js_at == steps else self._read_joints(bot)
-                    wl, wr = js[2], js[3]
+                    if bot.js_at == steps:
+                        wl, wr = bot.js[2], bot.js[3]
+                    else:  # _read_joints, inlined
+                        (ql, wl, _, tl), (qr, wr, _, tr) = get_joints(bot.body, bot.joints, cid)
+                        bot.js, bot.js_at = (ql, qr, wl, wr, tl, tr), steps
                     bot.omega = (wl, wr)
                     fl, fr = drive.pair_limits(wl, wr, left, right)
                     bot.tracking = -TRACK_EPS < wl - left < TRACK_EPS and \
@@ -549,9 +556,13 @@ class PhysicsBackend:
                 continue
             elif odo is None:
                 ex, ey, eyaw = x, y, yaw
-            else:
-                js = bot.js if bot.js_at == steps else self._read_joints(bot)
+            elif bot.js_at == steps:
+                js = bot.js
                 ex, ey, eyaw = odo.advance(i, js[0], js[1], t, x, y, yaw)
+            else:  # _read_joints, inlined
+                (ql, wl, _, tl), (qr, wr, _, tr) = get_joints(bot.body, bot.joints, cid)
+                bot.js, bot.js_at = (ql, qr, wl, wr, tl, tr), steps
+                ex, ey, eyaw = odo.advance(i, ql, qr, t, x, y, yaw)
             if bot.phase != no_phase:
                 self._recovery_step(i, bot, t, (ex, ey, eyaw))
                 continue
@@ -611,8 +622,8 @@ class PhysicsBackend:
                     self._send(bot, left, right)
                 elif bot.stale:
                     self._send(bot, last[0], last[1])
-        if yielding is not None:
-            standing = [b.mode != DRIVE for b in self._bots]
+        if yielding is not None:  # the standing robots matter only to an ORCA step
+            standing = [b.mode != DRIVE for b in self._bots] if yielding.due else None
             self._yield(yielding, cmds, aims, standing, coms)
         return failed
 
@@ -680,7 +691,7 @@ class PhysicsBackend:
                         radius, obstacles, walls=walls)
 
     def _yield(self, yielding: Yielding, cmds: dict[int, tuple[float, float]],
-               aims: dict[int, tuple[float, float, float]], standing: list[bool],
+               aims: dict[int, tuple[float, float, float]], standing: list[bool] | None,
                coms: list[tuple[float, float, float] | None] | None = None) -> None:
         """Send the wheel commands after ORCA (``standing`` robots are its obstacles;
         ``coms``: the centre-of-mass poses read this step, see :meth:`Yielding.apply`);
@@ -805,7 +816,7 @@ class PhysicsBackend:
         """Put a robot's axle centre at (x, y) m, heading yaw rad, on its own wheels."""
         model = dataclasses.replace(bot.model, height=bot.state.height)
         diffbot.place_robot(self._cid, bot.body, model, x, y, yaw)
-        bot.js_at, bot.placed, bot.flat_cell = -1, None, None
+        bot.js_at, bot.pose_at, bot.placed, bot.flat_cell = -1, -1, None, None
 
     def _fail(self, i: int, t: float, reason: str, events: list[Event]) -> bool:
         bot = self._bots[i]
@@ -869,7 +880,7 @@ class PhysicsBackend:
         cid = self._cid
         diffbot.allow_sleep(cid, bot.body, False)  # the fault acts on an awake body
         bot.disturbed = True
-        bot.js_at = -1
+        bot.js_at = bot.pose_at = -1
         x, y, yaw = self._pose(fault.robot)
         if fault.kind == "disable":
             self._send(bot, 0.0, 0.0)
@@ -879,6 +890,7 @@ class PhysicsBackend:
             orn = p.getQuaternionFromEuler((math.pi / 2, 0.0, yaw))
             p.resetBasePositionAndOrientation(bot.body, (pos[0], pos[1], 0.15), orn,
                                               physicsClientId=cid)
+            bot.pose_at = -1
         elif fault.kind == "push_out":
             out = -(self.cfg.arena_margin + 2.0)
             self._place(bot, out, y, yaw)
@@ -886,10 +898,15 @@ class PhysicsBackend:
 
     # -- queries ----------------------------------------------------------------------
     def _pose(self, robot: int) -> tuple[float, float, float]:
+        """The true axle pose (x m, y m, yaw rad) of ``robot`` now, read from PyBullet once
+        per physics step (see :attr:`_Bot.pose_at`)."""
         bot = self._bots[robot]
+        if bot.pose_at == self.steps:
+            return bot.pose
         pos, orn = p.getBasePositionAndOrientation(bot.body, self._cid)
         x, y, yaw, _ = diffbot.axle_pose(pos, orn, bot.model.com_offset)
-        return x, y, yaw
+        bot.pose, bot.pose_at = (x, y, yaw), self.steps
+        return bot.pose
 
     def pose_list(self) -> list[tuple[float, float, float]]:
         return [self._pose(i) for i in range(len(self._bots))]

@@ -137,6 +137,12 @@ class Yielding:
         return out, left_orca
 
     @property
+    def due(self) -> bool:
+        """True when the next :meth:`apply` runs an ORCA step (the only one that uses its
+        ``standing`` mask; the others hold the commands of the last step)."""
+        return self._tick + 1 >= self.every
+
+    @property
     def reach(self) -> float:
         """m: two agent radii, the distance at which ORCA keeps two robot centres."""
         return 2.0 * self.params.radius
