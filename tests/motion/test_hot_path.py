@@ -17,6 +17,7 @@ from mrta.motion.physics.controller import ControllerGains, DriveGeometry, contr
 from mrta.motion.physics.diffbot import axle_pose
 from mrta.motion.physics.motor import DCMotor, LinearBattery, Thermal, WheelDrive
 from mrta.motion.physics.odometry import NORMALS_BLOCK, Odometry, _Normals
+from mrta.motion.physics.yielding import Yielding
 from mrta.world.surfaces import CELL, make_ground
 
 
@@ -238,11 +239,13 @@ def test_poses_are_read_again_after_a_step_or_a_placement() -> None:
         backend.close()
 
 
-def test_orca_due_says_which_update_runs_an_orca_step() -> None:
-    """Yielding.due (the backend builds the standing mask only then) is True before exactly
-    the apply() calls that run an ORCA step, on two robots driving through each other."""
+def _crossing(force_apply: bool) -> tuple[list, list, list[tuple[bool, bool]], int]:
+    """Two robots driving through each other with ORCA: (events, final poses, per apply()
+    call (due before it, ORCA stepped in it), ORCA steps). ``force_apply``: every update
+    goes through apply() (the plain schedule), never the backend's skip()."""
     backend = PhysicsBackend(PhysicsConfig(avoidance="orca", robot_collisions=True))
     calls: list[tuple[bool, bool]] = []
+    holding = Yielding.holding
     try:
         world = WorldSpec(np.array([[2.0, 5.0, 0.0], [8.0, 5.1, math.pi]]), np.ones((2, 2)), 10.0,
                           MotionParams())
@@ -258,11 +261,25 @@ def test_orca_due_says_which_update_runs_an_orca_step() -> None:
             return out
 
         yielding.apply = checked  # type: ignore[method-assign]
+        if force_apply:
+            Yielding.holding = property(lambda self: True)  # type: ignore[assignment, method-assign]
         backend.assign(0, Task(0, 0, 8.0, 5.0, 1.0, 0.0), 0)
         backend.assign(1, Task(1, 1, 2.0, 5.0, 1.0, 0.0), 0)
-        backend.run_until_idle(60.0)
+        events = backend.run_until_idle(60.0)
+        return events, backend.pose_list(), calls, yielding.updates
     finally:
+        Yielding.holding = holding  # type: ignore[method-assign]
         backend.close()
-    assert all(due == stepped for due, stepped in calls)
-    assert sum(due for due, _ in calls) > 20 and sum(not due for due, _ in calls) > 40
-    assert yielding.updates > 5  # ORCA engaged while they passed
+
+
+def test_orca_schedule_shortcuts_are_the_plain_schedule() -> None:
+    """Yielding.due (the standing mask is built only then) is True before exactly the
+    apply() calls that run an ORCA step, and updates that skip apply() (neither due nor
+    holding) give the same run as sending every update through apply()."""
+    events, poses, calls, steps = _crossing(False)
+    plain_events, plain_poses, plain_calls, plain_steps = _crossing(True)
+    assert all(due == stepped for due, stepped in calls + plain_calls)
+    assert sum(due for due, _ in plain_calls) > 20 and sum(not due for due, _ in plain_calls) > 40
+    assert len(calls) < len(plain_calls)  # the shortcut skipped apply() on some updates
+    assert steps == plain_steps > 5  # ORCA engaged while they passed
+    assert events == plain_events and poses == plain_poses

@@ -81,7 +81,7 @@ class _Bot:
                  "profiled", "path", "wp", "rest", "disturbed", "omega", "stale", "tracking",
                  "recoveries", "phases", "phase", "phase_until", "held", "model", "joints",
                  "drive_joints", "gains", "inv_speed", "inv_turn", "js", "js_at", "placed",
-                 "flat_cell", "geom", "ox", "oy", "pose", "pose_at")
+                 "flat_cell", "geom", "ox", "oy", "pose", "pose_at", "stateful")
 
     def __init__(self, body: int, state: profiles.BodyState, profiled: bool,
                  model: diffbot.RobotModel) -> None:
@@ -94,6 +94,7 @@ class _Bot:
         self.gains = ControllerGains()  # the robot's nominal speed and turn rate (reset)
         self.inv_speed = self.inv_turn = 1.0  # 1 / gains.speed (s/m), 1 / gains.turn_rate (s/rad)
         self.state = state  # physical profile: torque limits, axle height, battery
+        self.stateful = state.drive.stateful  # its drivetrain's state changes with time
         self.profiled = profiled  # physical team: the body makes it slow, never its factor
         self.queue: list[Task] = []
         self.mode = IDLE
@@ -485,15 +486,19 @@ class PhysicsBackend:
         # centre of mass (x, y) m and yaw rad read here
         cmds: dict[int, tuple[float, float]] = {}
         aims: dict[int, tuple[float, float, float]] = {}
+        # ORCA acts on this update only when it takes a step or holds the commands of its
+        # last one (otherwise the controller's commands are sent as they are, at once)
+        due = yielding is not None and yielding.due
+        orca = due or (yielding is not None and yielding.holding)
         coms: list[tuple[float, float, float] | None] | None = \
-            None if yielding is None else [None] * len(self._bots)
+            [None] * len(self._bots) if due else None
         for i, bot in enumerate(self._bots):
             mode = bot.mode
             if mode == DEAD:
                 continue
             if unwatched and not bot.disturbed and (
                     mode == IDLE or (mode == WAIT and t + _EPS_T < bot.wait_until)):
-                if bot.state.drive.stateful:  # at rest: nothing can move it
+                if bot.stateful:  # at rest: nothing can move it
                     self._rest_drive(bot, t)
                 continue
             gains, geom, ox, oy = bot.gains, bot.geom, bot.ox, bot.oy
@@ -518,10 +523,10 @@ class PhysicsBackend:
                     if placed != bot.placed:
                         bot.placed = placed
                         self._set_contacts(bot, x, y, c, s)
-            drive = bot.state.drive
-            if drive.stateful:
-                self._drive_law(bot, t, drive)
+            if bot.stateful:
+                self._drive_law(bot, t, bot.state.drive)
             elif mode == DRIVE and not bot.tracking:  # (the early exits of _update_drive)
+                drive = bot.state.drive
                 knee, (left, right) = drive.knee, bot.last
                 if not (-knee <= left <= knee and -knee <= right <= knee):
                     # _drive_law of a fixed supply, inlined: limits at the measured speeds;
@@ -580,11 +585,10 @@ class PhysicsBackend:
                     wz, measured = get_vel(bot.body, cid)[1][2], True
                 left, right, bot.turning, dist, err = control(
                     ex, ey, eyaw, bot.tx, bot.ty, bot.turning, bot.factor, gains, geom, wz)
-            accept = tol if dist <= tol else (
-                reach + tol if collide and bot.wp + 1 == len(bot.path) and dist <= reach + tol
-                and self._occupied(i, bot.tx, bot.ty, reach) else 0.0)
             hold = False  # believed arrived but not there, no fix to correct it: stand
-            if accept:
+            if dist <= tol or (collide and bot.wp + 1 == len(bot.path) and dist <= reach + tol
+                               and self._occupied(i, bot.tx, bot.ty, reach)):
+                accept = tol if dist <= tol else reach + tol  # (> 0: arrival_tolerance > 0)
                 if odo is None or math.hypot(bot.tx - x, bot.ty - y) <= accept + check:
                     bot.mode, bot.pending, bot.t_arrival = WAIT, True, t
                     bot.wait_until = t + bot.queue[0].dwell * bot.factor
@@ -613,7 +617,7 @@ class PhysicsBackend:
                     continue
                 failed = self._fail(i, t, "stall", events)
                 continue
-            if yielding is not None and not hold:
+            if orca and not hold:
                 # ORCA steers in the true frame: the waypoint as the robot's estimate sees it
                 cmds[i], aims[i] = (left, right), (bot.tx + x - ex, bot.ty + y - ey, bot.factor)
             elif not bot.disabled:
@@ -622,9 +626,12 @@ class PhysicsBackend:
                     self._send(bot, left, right)
                 elif bot.stale:
                     self._send(bot, last[0], last[1])
-        if yielding is not None:  # the standing robots matter only to an ORCA step
-            standing = [b.mode != DRIVE for b in self._bots] if yielding.due else None
+        if orca:  # the standing robots matter only to an ORCA step
+            assert yielding is not None
+            standing = [b.mode != DRIVE for b in self._bots] if due else None
             self._yield(yielding, cmds, aims, standing, coms)
+        elif yielding is not None:
+            yielding.skip()
         return failed
 
     def _occupied(self, i: int, tx: float, ty: float, reach: float) -> bool:

@@ -136,6 +136,17 @@ class Yielding:
             self._held[i] = out[i]
         return out, left_orca
 
+    def skip(self) -> None:
+        """:meth:`apply` of an update that neither runs an ORCA step (not :attr:`due`) nor
+        holds commands (not :attr:`holding`): it would return the commands unchanged and
+        release no robot; only the schedule advances."""
+        self._tick += 1
+
+    @property
+    def holding(self) -> bool:
+        """True while ORCA's commands of its last step are held (some robot was crowded)."""
+        return bool(self._held)
+
     @property
     def due(self) -> bool:
         """True when the next :meth:`apply` runs an ORCA step (the only one that uses its
