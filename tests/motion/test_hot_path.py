@@ -131,15 +131,19 @@ def test_surfaces_under_a_robot_match_three_point_lookups() -> None:
     assert zoned > 50  # the poses straddle zone borders, where the shortcut must not apply
 
 
+def _drive_one_robot(backend: PhysicsBackend) -> None:
+    """One robot in a 10 m arena, 1 s into a 4 m leg (driving)."""
+    backend.reset(WorldSpec(np.array([[5.0, 5.0, 0.0]]), np.ones((1, 1)), 10.0, MotionParams()))
+    backend.assign(0, Task(0, 0, 9.0, 5.0, 1.0, 0.0), 0)
+    backend.advance_to(1.0)
+
+
 def test_joint_states_are_read_again_after_a_step() -> None:
     """The once-per-step cache of the wheels' joint states follows the physics: after a
     step it holds what PyBullet reports now, not the previous step's values."""
     backend = PhysicsBackend(PhysicsConfig())
     try:
-        world = WorldSpec(np.array([[5.0, 5.0, 0.0]]), np.ones((1, 1)), 10.0, MotionParams())
-        backend.reset(world)
-        backend.assign(0, Task(0, 0, 9.0, 5.0, 1.0, 0.0), 0)
-        backend.advance_to(1.0)  # driving: the wheels turn
+        _drive_one_robot(backend)  # the wheels turn
         bot = backend._bots[0]  # noqa: SLF001 - the cache under test
         before = backend._joint_states(bot)  # noqa: SLF001
         backend.advance_to(1.0 + 2 * backend.dt)
@@ -222,10 +226,7 @@ def test_poses_are_read_again_after_a_step_or_a_placement() -> None:
         return x, y, yaw
 
     try:
-        world = WorldSpec(np.array([[5.0, 5.0, 0.0]]), np.ones((1, 1)), 10.0, MotionParams())
-        backend.reset(world)
-        backend.assign(0, Task(0, 0, 9.0, 5.0, 1.0, 0.0), 0)
-        backend.advance_to(1.0)  # driving: the body moves
+        _drive_one_robot(backend)  # the body moves
         bot = backend._bots[0]  # noqa: SLF001 - the cache under test
         before = backend._pose(0)  # noqa: SLF001
         assert before == fresh()

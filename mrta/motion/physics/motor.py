@@ -91,6 +91,26 @@ def driving(omega: float, target: float) -> bool:
     return omega <= 0.0 and target <= omega + DRIVE_DEADBAND
 
 
+def _wheel_limit(k: float, voltage: float, ke: float, cap: float, resist: float, omega: float,
+                 target: float) -> float:
+    """:meth:`WheelDrive.limits` of one wheel with the motor's ``k = Kt / R`` (N m/V),
+    ``ke`` (V s/rad), current limit ``cap`` (N m) and resisting torque ``resist`` (N m)
+    given: :func:`driving` and :meth:`DCMotor.line` inlined (the per-wheel hot path)."""
+    if target >= 0.0:
+        push = omega >= 0.0 and target >= omega - DRIVE_DEADBAND
+    else:
+        push = omega <= 0.0 and target <= omega + DRIVE_DEADBAND
+    speed = omega if omega >= 0.0 else -omega
+    tau = k * (voltage - ke * speed) if push else k * (voltage + ke * speed)
+    if tau < 0.0:
+        tau = 0.0
+    elif tau > cap:
+        tau = cap
+    if push:
+        return tau - resist if tau > resist else 0.0
+    return tau + resist
+
+
 def gearbox_friction(omega: float, coulomb: float, viscous: float) -> float:
     """Drivetrain friction torque (N m, opposing rotation, sign of ``omega``):
     ``coulomb sign(omega) + viscous omega``; 0 at rest."""
@@ -274,37 +294,8 @@ class WheelDrive:
         else:
             k, v, ke, cap = line
         coulomb, rolling = self.coulomb, self.rolling
-        # limits() of each wheel with driving() and DCMotor.line inlined (the control loop
-        # calls this per driving robot and update)
-        resist = coulomb + rolling[0]
-        if target_l >= 0.0:
-            push = omega_l >= 0.0 and target_l >= omega_l - DRIVE_DEADBAND
-        else:
-            push = omega_l <= 0.0 and target_l <= omega_l + DRIVE_DEADBAND
-        speed = omega_l if omega_l >= 0.0 else -omega_l
-        tau = k * (v - ke * speed) if push else k * (v + ke * speed)
-        if tau < 0.0:
-            tau = 0.0
-        elif tau > cap:
-            tau = cap
-        if push:
-            left = tau - resist if tau > resist else 0.0
-        else:
-            left = tau + resist
-        resist = coulomb + rolling[1]
-        if target_r >= 0.0:
-            push = omega_r >= 0.0 and target_r >= omega_r - DRIVE_DEADBAND
-        else:
-            push = omega_r <= 0.0 and target_r <= omega_r + DRIVE_DEADBAND
-        speed = omega_r if omega_r >= 0.0 else -omega_r
-        tau = k * (v - ke * speed) if push else k * (v + ke * speed)
-        if tau < 0.0:
-            tau = 0.0
-        elif tau > cap:
-            tau = cap
-        if push:
-            return left, (tau - resist if tau > resist else 0.0)
-        return left, tau + resist
+        return (_wheel_limit(k, v, ke, cap, coulomb + rolling[0], omega_l, target_l),
+                _wheel_limit(k, v, ke, cap, coulomb + rolling[1], omega_r, target_r))
 
     def pair_flat_limits(self, previous_l: float, previous_r: float, target_l: float,
                          target_r: float) -> tuple[float, float]:
