@@ -9,8 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mrta.config import Config, PhysicsConfig, RobotProfile, config_from_dict
-from mrta.motion.base import Completion, MotionParams, Task, WorldSpec
+from mrta.config import (
+    Config,
+    PhysicsConfig,
+    RecoveryConfig,
+    RobotConfig,
+    RobotProfile,
+    config_from_dict,
+)
+from mrta.motion.base import Completion, Failure, MotionParams, Task, WorldSpec
 from mrta.motion.physics import PhysicsBackend
 from mrta.motion.physics.client import project_root
 from mrta.world.surfaces import CELL, Ground, SurfaceZone, make_ground, surface_of
@@ -149,3 +156,30 @@ def test_recording_draws_each_surface_as_flat_shapes() -> None:
     box, disc = shapes["grass"]
     assert isinstance(box, Box) and box.half[:2] == (2.0, 1.0) and box.yaw == 0.5
     assert isinstance(disc, Cylinder) and disc.radius == 0.5 and disc.height < 0.01
+
+
+def test_a_robot_too_weak_for_a_zone_stops_at_its_edge() -> None:
+    """A weak motor (0.031 N m: enough for the concrete floor's rolling resistance and
+    gearbox friction, ~0.018 N m per wheel, not for grass's, ~0.043 N m) driving straight
+    from the floor into grass is braked by the resistance within a metre or so of the
+    edge (a wheel its motor cannot turn is braked: it does not roll free) and stalls there;
+    its limits are re-evaluated when the surface under it changes
+    although its command (below the knee speed) does not."""
+    cfg = config_from_dict({"arena": {"size": 30.0, "surfaces": {"zones": [
+        {"kind": "box", "x": 15.0, "y": 15.0, "length": 4.0, "width": 6.0,
+         "surface": "grass"}]}}})  # grass from x = 13 m to 17 m
+    physics = dataclasses.replace(Config().physics, stall_time=3.0)
+    b = PhysicsBackend(physics, ground=make_ground(0, cfg.arena),
+                       robot=RobotConfig(recovery=RecoveryConfig(max_recoveries=0)))
+    try:
+        b.reset(WorldSpec(np.array([[5.0, 15.0, 0.0]]), np.ones((1, 1)), 30.0, MotionParams(),
+                          profiles=(RobotProfile(0, "weak_motor", 0.031),)))
+        b.assign(0, Task(0, 0, 25.0, 15.0, 0.0, 0.0), 0)
+        (event,) = b.run_until_idle(120.0)
+        x = b._pose(0)[0]
+    finally:
+        b.close()
+    assert isinstance(event, Failure) and event.reason == "stall"
+    # measured 13.91 m; 14.39 m when such a wheel rolled free (limit 0), 24.9 m (crossed)
+    # when the limits kept the floor's resistance
+    assert 13.0 < x < 14.15

@@ -126,3 +126,16 @@ def test_coulomb_friction_is_folded_into_the_torque_limit() -> None:
     assert drive.limits(20.0, 25.0) == pytest.approx(line - 0.01)  # driving: friction costs
     assert drive.limits(20.0, 0.0) == pytest.approx(0.25 + 0.01)  # braking: it helps
     assert drive.motor_torque(20.0, 0.05) == pytest.approx(0.06)
+
+
+def test_a_resistance_above_the_motor_torque_brakes_the_wheel() -> None:
+    """When the resisting torques exceed what the motor gives, the limit handed to the
+    velocity motor is negative (the wheel is braked toward rest with that torque), below
+    the knee speed and above it, instead of 0 (a wheel rolling free)."""
+    drive = WheelDrive(DCMotor(max_torque=0.03), coulomb=0.01)
+    drive.rolling = [0.03, 0.005]  # left wheel on grass, right on the floor
+    left, right = drive.pair_flat_limits(20.0, 20.0, 20.0, 20.0)
+    assert left == pytest.approx(0.03 - 0.04) and right == pytest.approx(0.03 - 0.015)
+    # above the knee (28.5 rad/s): the line gives 0.02 N m at 29 rad/s
+    assert drive.limits(29.0, 29.0, 0) == pytest.approx(0.02 - 0.04)
+    assert drive.limits(29.0, 29.0, 1) == pytest.approx(0.02 - 0.015)

@@ -734,7 +734,14 @@ class PhysicsBackend:
             forces[0], forces[1] = drive.pair_limits(wl, wr, left, right)
         bot.last = (left, right)
         bot.stale = bot.tracking = False
-        if self.model is not None:
+        if self.model is None:
+            return
+        fl, fr = forces[0], forces[1]
+        if fl < 0.0 or fr < 0.0:  # the resistance beats the motor: that wheel is braked
+            diffbot.drive(self._cid, bot.body, bot.drive_joints,
+                          [left if fl >= 0.0 else 0.0, right if fr >= 0.0 else 0.0],
+                          [fl if fl >= 0.0 else -fl, fr if fr >= 0.0 else -fr])
+        else:
             diffbot.drive(self._cid, bot.body, bot.drive_joints, cmd, forces)
 
     def _update_drive(self, bot: _Bot, t: float) -> None:
@@ -793,7 +800,10 @@ class PhysicsBackend:
                 (cell[2], cell[2], cell[2])
         contact = bot.state.contact
         if under[0] != contact[0] or under[1] != contact[1] or under[2] != contact[2]:
-            bot.tracking = False  # the load changed: re-evaluate the limits
+            # the load changed: re-evaluate the limits (a command below the knee speed has
+            # a limit that does not depend on the wheel speed: re-sent even if unchanged)
+            bot.tracking = False
+            bot.stale = True
             surfaces = ground.surfaces if ground is not None else (profiles.DEFAULT_FLOOR,)
             profiles.set_contacts(self._cid, bot.body, model, bot.state, surfaces, under,
                                   self.cfg.drivetrain.caster_c_rr)

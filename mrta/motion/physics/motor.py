@@ -18,6 +18,13 @@ fixed voltage otherwise:
   voltage ``e0 + e1 soc - r_int i``; its current is the motors' electrical power over the
   battery voltage plus the electronics' current, so a loaded robot drains it faster.
 
+The torque limit of a wheel's velocity motor (the physics applies up to it toward the
+commanded speed) is the motor's torque minus the resisting torques while driving, plus them
+while braking. A negative limit (:data:`BRAKED`: the resistance exceeds what the motor can
+give, e.g. a weak or hot motor on grass) means the wheel is braked toward rest with that
+torque: the resistance keeps acting on a wheel its motor cannot turn, instead of letting it
+roll free.
+
 Units: V, A, ohm, A s, N m, N m s/rad, rad/s, s, K, W, J/K.
 """
 
@@ -30,6 +37,7 @@ from dataclasses import dataclass
 ALPHA_COPPER = 0.0039  # 1/K: temperature coefficient of copper's resistance near 20 C
 T_REF = 20.0  # C: temperature at which the winding resistance is R0
 DRIVE_DEADBAND = 0.5  # rad/s: a wheel within this of its target counts as driving
+BRAKED = 0.0  # N m: a limit below this brakes the wheel toward rest with -limit
 ROLL_OMEGA = 0.05  # rad/s: a slower wheel is at rest (no sliding friction for the current)
 
 
@@ -107,7 +115,7 @@ def _wheel_limit(k: float, voltage: float, ke: float, cap: float, resist: float,
     elif tau > cap:
         tau = cap
     if push:
-        return tau - resist if tau > resist else 0.0
+        return tau - resist  # < 0: braked, see BRAKED
     return tau + resist
 
 
@@ -277,7 +285,7 @@ class WheelDrive:
         tau = motor.line(v, omega, push, r)
         resist = self.coulomb + self.rolling[wheel]
         if push:
-            return tau - resist if tau > resist else 0.0
+            return tau - resist  # < 0: braked, see BRAKED
         return tau + resist
 
     def pair_limits(self, omega_l: float, omega_r: float, target_l: float,
@@ -304,11 +312,11 @@ class WheelDrive:
         cap, coulomb, rolling = self.motor.max_torque, self.coulomb, self.rolling
         resist_l, resist_r = coulomb + rolling[0], coulomb + rolling[1]
         if driving(previous_l, target_l):
-            left = cap - resist_l if cap > resist_l else 0.0
+            left = cap - resist_l
         else:
             left = cap + resist_l
         if driving(previous_r, target_r):
-            right = cap - resist_r if cap > resist_r else 0.0
+            right = cap - resist_r
         else:
             right = cap + resist_r
         return left, right
@@ -321,7 +329,7 @@ class WheelDrive:
         resist = self.coulomb + self.rolling[wheel]
         cap = self.motor.max_torque
         if driving(previous, target):
-            return cap - resist if cap > resist else 0.0
+            return cap - resist
         return cap + resist
 
     def update(self, omegas: tuple[float, float], torques: tuple[float, float],
