@@ -533,7 +533,7 @@ class PhysicsBackend:
                     # the command is re-sent below when they moved (it is driving)
                     if bot.js_at == steps:
                         wl, wr = bot.js[2], bot.js[3]
-                    else:  # _read_joints, inlined
+                    else:  # _read_joints, inlined (calls here and below: ~1.5 % slower paper bench)
                         (ql, wl, _, tl), (qr, wr, _, tr) = get_joints(bot.body, bot.joints, cid)
                         bot.js, bot.js_at = (ql, qr, wl, wr, tl, tr), steps
                     bot.omega = (wl, wr)
@@ -554,7 +554,7 @@ class PhysicsBackend:
                 if odo is None:
                     ex, ey, eyaw = x, y, yaw
                 else:
-                    js = bot.js if bot.js_at == steps else self._read_joints(bot)
+                    js = self._joint_states(bot)
                     ex, ey, eyaw = odo.advance(i, js[0], js[1], t, x, y, yaw)
                 self._start_leg(i, bot, t, (ex, ey, eyaw))
             elif mode == IDLE:
@@ -777,7 +777,7 @@ class PhysicsBackend:
 
     def _drive_law(self, bot: _Bot, t: float, drive: WheelDrive) -> None:
         """:meth:`_update_drive` past its early exits (``drive`` is ``bot.state.drive``)."""
-        js = bot.js if bot.js_at == self.steps else self._read_joints(bot)
+        js = self._joint_states(bot)
         wl, wr = js[2], js[3]
         bot.omega = (wl, wr)
         last = bot.last

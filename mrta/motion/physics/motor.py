@@ -20,8 +20,8 @@ fixed voltage otherwise:
 
 The torque limit of a wheel's velocity motor (the physics applies up to it toward the
 commanded speed) is the motor's torque minus the resisting torques while driving, plus them
-while braking. A negative limit (:data:`BRAKED`: the resistance exceeds what the motor can
-give, e.g. a weak or hot motor on grass) means the wheel is braked toward rest with that
+while braking. A negative limit (the resistance exceeds what the motor can give, e.g. a
+weak or hot motor on grass) means the wheel is braked toward rest with that
 torque: the resistance keeps acting on a wheel its motor cannot turn, instead of letting it
 roll free.
 
@@ -37,7 +37,6 @@ from dataclasses import dataclass
 ALPHA_COPPER = 0.0039  # 1/K: temperature coefficient of copper's resistance near 20 C
 T_REF = 20.0  # C: temperature at which the winding resistance is R0
 DRIVE_DEADBAND = 0.5  # rad/s: a wheel within this of its target counts as driving
-BRAKED = 0.0  # N m: a limit below this brakes the wheel toward rest with -limit
 ROLL_OMEGA = 0.05  # rad/s: a slower wheel is at rest (no sliding friction for the current)
 
 
@@ -115,7 +114,7 @@ def _wheel_limit(k: float, voltage: float, ke: float, cap: float, resist: float,
     elif tau > cap:
         tau = cap
     if push:
-        return tau - resist  # < 0: braked, see BRAKED
+        return tau - resist  # < 0: braked (module docstring)
     return tau + resist
 
 
@@ -285,7 +284,7 @@ class WheelDrive:
         tau = motor.line(v, omega, push, r)
         resist = self.coulomb + self.rolling[wheel]
         if push:
-            return tau - resist  # < 0: braked, see BRAKED
+            return tau - resist  # < 0: braked (module docstring)
         return tau + resist
 
     def pair_limits(self, omega_l: float, omega_r: float, target_l: float,
