@@ -147,7 +147,7 @@ def _cell(text: str) -> str:
 def config_markdown() -> str:
     """The configuration reference page."""
     lines = ["# Configuration reference", "",
-             "Generated from the dataclasses of `mrta/config.py` when the site is built: every",
+             "Generated from the dataclasses of `mrta/config/` when the site is built: every",
              "key a YAML config (or `--set KEY=VALUE`) accepts, its type, default, unit, allowed",
              "values and description. Keys are grouped by section; `[]` marks the keys of each",
              "item of a list. Every section is optional; a missing key takes its default.", ""]

@@ -55,4 +55,6 @@ def test_validating_a_config_imports_no_implementation() -> None:
             "print(' '.join(sorted(m for m in sys.modules if m.startswith('mrta'))))")
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                             check=True).stdout.split()
-    assert set(loaded) == {"mrta", "mrta.config", "mrta.errors", "mrta.names", "mrta.registry"}
+    config_parts = {"mrta.config", "mrta.config.fields", "mrta.config.world", "mrta.config.run",
+                    "mrta.config.checks", "mrta.config.loading"}
+    assert set(loaded) == {"mrta", "mrta.errors", "mrta.names", "mrta.registry"} | config_parts

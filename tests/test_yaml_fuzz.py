@@ -126,7 +126,7 @@ def test_random_bytes(raw: bytes, tmp_path: Path) -> None:
 
 def test_fuzz_checker_can_fail(tmp_path: Path) -> None:
     """check_file rejects a loader that leaks another exception type."""
-    import mrta.config as config_module
+    import mrta.config.loading as config_module  # where load_config looks it up
 
     path = tmp_path / "ok.yaml"
     path.write_text("seed: 1\n", encoding="utf-8")
