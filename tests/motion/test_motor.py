@@ -139,3 +139,31 @@ def test_a_resistance_above_the_motor_torque_brakes_the_wheel() -> None:
     # above the knee (28.5 rad/s): the line gives 0.02 N m at 29 rad/s
     assert drive.limits(29.0, 29.0, 0) == pytest.approx(0.02 - 0.04)
     assert drive.limits(29.0, 29.0, 1) == pytest.approx(0.02 - 0.015)
+
+
+def test_a_motor_stalled_against_a_resistance_draws_its_stall_current_and_heats() -> None:
+    """A wheel its motor pushes but cannot turn (a weak or hot motor on grass: the
+    resistance beats the motor, the wheel is braked, the physics applies the brake) stalls
+    the motor at its current limit: the battery delivers the stall current's I^2 R and the
+    winding heats. Commanded to stand, the same wheel draws nothing; a wheel at rest pushing
+    against a lesser resistance (e.g. an obstacle) delivers what the physics applied plus
+    the resistance it overcomes first."""
+    def stuck(target: float, seconds: float = 30.0) -> WheelDrive:
+        drive = WheelDrive(DCMotor(), thermal=Thermal(), coulomb=0.22,
+                           battery=LinearBattery(capacity=7200.0), electronics_current=1.0)
+        drive.rolling = [0.06, 0.06]  # 0.28 N m against a 0.25 N m current limit: braked
+        assert drive.limits(0.0, target) < 0.0 or target == 0.0
+        for k in range(1, int(seconds * 60) + 1):
+            drive.update((0.0, 0.0), (0.0, 0.0), (target, target), k / 60.0)
+        return drive
+
+    pushing, standing = stuck(20.0), stuck(0.0)
+    stall = 0.25 / 0.4  # A per motor at the current limit
+    power = 2.0 * stall * stall * pushing.resistance
+    assert pushing.current == pytest.approx(power / pushing.voltage + 1.0, rel=0.02)  # ~1.56 A
+    assert pushing.temperature > 28.0  # measured 29.9 C after 30 s
+    assert standing.current == pytest.approx(1.0) and standing.temperature == pytest.approx(20.0)
+    assert stuck(-20.0).current == pytest.approx(pushing.current)  # either direction
+    free = WheelDrive(DCMotor(), coulomb=0.05)
+    assert free.motor_torque(0.0, 0.1, 0, 20.0) == pytest.approx(0.15)  # pushing a wall
+    assert free.motor_torque(0.0, 0.1, 0, 0.0) == pytest.approx(0.1)  # holding at rest

@@ -23,7 +23,9 @@ commanded speed) is the motor's torque minus the resisting torques while driving
 while braking. A negative limit (the resistance exceeds what the motor can give, e.g. a
 weak or hot motor on grass) means the wheel is braked toward rest with that
 torque: the resistance keeps acting on a wheel its motor cannot turn, instead of letting it
-roll free.
+roll free. The motor of such a wheel, still commanded to turn, is stalled at its line torque:
+it draws the stall current (heating, battery) while the wheel stands
+(:meth:`WheelDrive.motor_torque`).
 
 Units: V, A, ohm, A s, N m, N m s/rad, rad/s, s, K, W, J/K.
 """
@@ -339,22 +341,38 @@ class WheelDrive:
         dt = t - self.last_update
         self.last_update = t
         if self.stateful:
-            self._integrate(omegas, torques, dt)
+            self._integrate(omegas, torques, targets, dt)
         return self.pair_limits(omegas[0], omegas[1], targets[0], targets[1])
 
-    def motor_torque(self, omega: float, applied: float, wheel: int = 0) -> float:
+    def motor_torque(self, omega: float, applied: float, wheel: int = 0, target: float = 0.0) -> float:
         """Torque (N m) the motor itself delivers: what the physics' velocity motor applied
         plus the resisting torques it overcomes while the wheel turns faster than
         :data:`ROLL_OMEGA` (Coulomb friction, rolling resistance; the viscous friction is
-        applied by the physics as joint damping, so ``applied`` already balances it)."""
-        if -ROLL_OMEGA < omega < ROLL_OMEGA:  # at rest: friction holds, the motor needn't
-            return applied
-        return applied + math.copysign(self.coulomb + self.rolling[wheel], omega)
+        applied by the physics as joint damping, so ``applied`` already balances it).
 
-    def _integrate(self, omegas: tuple[float, float], torques: tuple[float, float], dt: float) -> None:
+        A wheel at rest that its command ``target`` (rad/s) pushes (beyond
+        :data:`DRIVE_DEADBAND`): the motor overcomes the resistance before the physics
+        applies anything, ``applied + resistance`` up to its line torque; against a
+        resistance at or above that torque (a braked wheel: the physics' torque is the brake,
+        not the motor) it is stalled at its line torque, so it draws its stall current. A
+        wheel at rest that is not pushed: ``applied`` (friction holds, the motor needn't)."""
+        resist = self.coulomb + self.rolling[wheel]
+        if -ROLL_OMEGA < omega < ROLL_OMEGA:
+            if -DRIVE_DEADBAND <= target <= DRIVE_DEADBAND or not driving(omega, target):
+                return applied
+            motor = self.motor
+            v = self.supply if self.battery is None else self.battery.voltage(self.charge, self.current)
+            line = motor.line(v, omega, True, motor.resistance if self.thermal is None else self.resistance)
+            along = applied if target > 0.0 else -applied  # N m toward the target
+            delivered = line if line <= resist else min((along if along > 0.0 else 0.0) + resist, line)
+            return delivered if target > 0.0 else -delivered
+        return applied + math.copysign(resist, omega)
+
+    def _integrate(self, omegas: tuple[float, float], torques: tuple[float, float],
+                   targets: tuple[float, float], dt: float) -> None:
         motor, r = self.motor, self.resistance
-        tau0 = self.motor_torque(omegas[0], torques[0], 0)
-        tau1 = self.motor_torque(omegas[1], torques[1], 1)
+        tau0 = self.motor_torque(omegas[0], torques[0], 0, targets[0])
+        tau1 = self.motor_torque(omegas[1], torques[1], 1, targets[1])
         if self.battery is not None:
             self.charge += self.current * dt
             power = motor.electrical_power(tau0, omegas[0], r) + motor.electrical_power(tau1, omegas[1], r)
