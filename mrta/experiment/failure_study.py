@@ -5,7 +5,9 @@ runs of :func:`~mrta.experiment.protocol.evaluation_run`: the same worlds for ev
 common random numbers) for every strategy of ``experiment.strategies`` on the physics
 backend, and reports per strategy, over all episodes of all cells: recoveries, robot
 failures, tasks lost (never completed) and re-auctions per episode, mean with a 95 %
-confidence interval (t), and the paired difference of robot failures against ``naive``.
+confidence interval (t), and the paired difference of robot failures against ``naive``;
+and who failed (degraded or nominal robots) against how much the degraded robots did (tasks
+completed, busy time), their exposure.
 ``policy_learner`` starts from theta learned on the kinematic backend (calibrated scalars,
 same obstacles and planner), as ``mrta validate-physics``'s ``policy_learner@kinematic``.
 
@@ -40,7 +42,11 @@ from mrta.scenario import Team
 
 log = logging.getLogger(__name__)
 
-METRICS = ("recoveries", "robot_failures", "failures_on_zones", "tasks_lost", "reauctions", "misses")
+METRICS = ("recoveries", "robot_failures", "failures_on_zones", "tasks_lost", "reauctions", "misses",
+           "degraded_failures", "nominal_failures", "degraded_tasks", "degraded_busy_s")
+#: who failed and how much the degraded robots did (their exposure): absent from rows of
+#: studies run before they were counted
+EXPOSURE = METRICS[6:]
 
 
 @dataclass(frozen=True)
@@ -57,6 +63,7 @@ def _episode(job: _Job) -> dict[str, Any]:
     """One physics evaluation episode; its counts."""
     cfg = replace(job.cfg, backend="physics")
     team = job.team
+    poor = set(team.poor)
     learned = job.learned or LearnedFactors.untrained(job.cell, team)
     backend = make_backend("physics", cfg)
     t0 = time.perf_counter()
@@ -65,12 +72,18 @@ def _episode(job: _Job) -> dict[str, Any]:
         recoveries, misses = backend.recoveries, backend.misses  # type: ignore[attr-defined]
         floor = cfg.arena.floor
         on_zones = sum(w != floor for w in backend.failures_on)  # type: ignore[attr-defined]
+        failed = [not backend.alive(i)  # type: ignore[attr-defined]
+                  for i in range(len(res.robot_tasks))]
     finally:
         backend.close()
     return {"n_poor": job.cell.n_poor, "strategy": job.strategy, "run": job.run,
             "recoveries": recoveries, "robot_failures": res.robot_failures,
             "failures_on_zones": on_zones,
             "tasks_lost": res.tasks_failed, "reauctions": res.reauctions, "misses": misses,
+            "degraded_failures": sum(failed[i] for i in poor),
+            "nominal_failures": sum(f for i, f in enumerate(failed) if i not in poor),
+            "degraded_tasks": sum(res.robot_tasks[i] for i in poor),
+            "degraded_busy_s": sum(res.robot_costs[i] for i in poor),
             "score": res.score, "sim_time": res.sim_time, "wall_s": time.perf_counter() - t0}
 
 
@@ -130,7 +143,7 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
 
 
 def report(summary: dict[str, dict[str, Any]]) -> str:
-    """The per-strategy table (Markdown)."""
+    """The per-strategy table (Markdown), and the exposure table when the rows have it."""
     def cell(v: tuple[float, float, float]) -> str:
         return f"{v[0]:.2f} [{v[1]:.2f}, {v[2]:.2f}]"
 
@@ -146,4 +159,12 @@ def report(summary: dict[str, dict[str, Any]]) -> str:
                      f"{cell(d['robot_failures'])} | {dtxt} | {cell(d['failures_on_zones'])} | "
                      f"{cell(d['tasks_lost'])} | "
                      f"{cell(d['reauctions'])} | {cell(d['misses'])} |")
+    if any(not math.isnan(d[m][0]) for d in summary.values() for m in EXPOSURE):
+        lines += ["", "| strategy | failures of degraded robots / episode | failures of nominal robots "
+                  "/ episode | tasks completed by degraded robots / episode | degraded robots' busy "
+                  "time / episode, s |", "|---|---|---|---|---|"]
+        for s, d in summary.items():
+            lines.append(f"| {s} | {cell(d['degraded_failures'])} | {cell(d['nominal_failures'])} | "
+                         f"{cell(d['degraded_tasks'])} | {d['degraded_busy_s'][0]:.0f} "
+                         f"[{d['degraded_busy_s'][1]:.0f}, {d['degraded_busy_s'][2]:.0f}] |")
     return "\n".join(lines)

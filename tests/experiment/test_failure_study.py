@@ -30,6 +30,24 @@ def test_summary_pairs_failures_with_naive_over_the_same_runs() -> None:
     assert "| known_state | 3 |" in table and "-0.67" in table
 
 
+def test_the_exposure_table_splits_failures_by_who_failed() -> None:
+    """Rows with the exposure counts get a second table: failures of degraded and of nominal
+    robots and the degraded robots' work, each a mean over the strategy's episodes; rows of
+    an older study (no counts) get none."""
+    def row(strategy: str, run: int, degraded: int, nominal: int, tasks: int) -> dict[str, float | int | str]:
+        return {**_row(strategy, run, degraded + nominal, 0), "degraded_failures": degraded,
+                "nominal_failures": nominal, "degraded_tasks": tasks, "degraded_busy_s": 10.0 * tasks}
+
+    rows = [row("naive", 0, 3, 0, 8), row("naive", 1, 4, 1, 6),
+            row("no_cooperation", 0, 4, 0, 20), row("no_cooperation", 1, 4, 0, 22)]
+    table = report(summarize(rows)).splitlines()
+    naive = next(line for line in table if line.startswith("| naive | 3.50"))
+    assert "| 0.50 [" in naive and "| 7.00 [" in naive and "| 70 [" in naive
+    assert any(line.startswith("| no_cooperation | 4.00 [4.00, 4.00] | 0.00") for line in table)
+    old = report(summarize([_row("naive", 0, 1, 4), _row("naive", 1, 2, 6)]))
+    assert "degraded" not in old
+
+
 def test_failure_study_refuses_zero_runs(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["failure-study", "tests/fixtures/tiny.yaml", "--runs", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
