@@ -144,8 +144,8 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
 
 def report(summary: dict[str, dict[str, Any]]) -> str:
     """The per-strategy table (Markdown), and the exposure table when the rows have it."""
-    def cell(v: tuple[float, float, float]) -> str:
-        return f"{v[0]:.2f} [{v[1]:.2f}, {v[2]:.2f}]"
+    def cell(v: tuple[float, float, float], digits: int = 2) -> str:
+        return f"{v[0]:.{digits}f} [{v[1]:.{digits}f}, {v[2]:.{digits}f}]"
 
     lines = ["| strategy | episodes | recoveries / episode | robot failures / episode | "
              "failures minus naive (paired) | failures on a surface zone / episode | tasks lost / "
@@ -165,6 +165,5 @@ def report(summary: dict[str, dict[str, Any]]) -> str:
                   "time / episode, s |", "|---|---|---|---|---|"]
         for s, d in summary.items():
             lines.append(f"| {s} | {cell(d['degraded_failures'])} | {cell(d['nominal_failures'])} | "
-                         f"{cell(d['degraded_tasks'])} | {d['degraded_busy_s'][0]:.0f} "
-                         f"[{d['degraded_busy_s'][1]:.0f}, {d['degraded_busy_s'][2]:.0f}] |")
+                         f"{cell(d['degraded_tasks'])} | {cell(d['degraded_busy_s'], 0)} |")
     return "\n".join(lines)
