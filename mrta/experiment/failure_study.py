@@ -43,7 +43,8 @@ from mrta.scenario import Team
 log = logging.getLogger(__name__)
 
 METRICS = ("recoveries", "robot_failures", "failures_on_zones", "tasks_lost", "reauctions", "misses",
-           "degraded_failures", "nominal_failures", "degraded_tasks", "degraded_busy_s")
+           "degraded_failures", "nominal_failures", "degraded_tasks", "degraded_busy_s",
+           "degraded_leg_nominal_s")
 #: who failed and how much the degraded robots did (their exposure): absent from rows of
 #: studies run before they were counted
 EXPOSURE = METRICS[6:]
@@ -84,6 +85,8 @@ def _episode(job: _Job) -> dict[str, Any]:
             "nominal_failures": sum(f for i, f in enumerate(failed) if i not in poor),
             "degraded_tasks": sum(res.robot_tasks[i] for i in poor),
             "degraded_busy_s": sum(res.robot_costs[i] for i in poor),
+            "degraded_leg_nominal_s": mean_std(c.leg_nominal for c in res.completions  # s, NaN: none
+                                               if c.robot in poor and math.isfinite(c.leg_nominal))[0],
             "score": res.score, "sim_time": res.sim_time, "wall_s": time.perf_counter() - t0}
 
 
@@ -162,8 +165,9 @@ def report(summary: dict[str, dict[str, Any]]) -> str:
     if any(not math.isnan(d[m][0]) for d in summary.values() for m in EXPOSURE):
         lines += ["", "| strategy | failures of degraded robots / episode | failures of nominal robots "
                   "/ episode | tasks completed by degraded robots / episode | degraded robots' busy "
-                  "time / episode, s |", "|---|---|---|---|---|"]
+                  "time / episode, s | nominal time of their completed legs, s |", "|---|---|---|---|---|---|"]
         for s, d in summary.items():
             lines.append(f"| {s} | {cell(d['degraded_failures'])} | {cell(d['nominal_failures'])} | "
-                         f"{cell(d['degraded_tasks'])} | {cell(d['degraded_busy_s'], 0)} |")
+                         f"{cell(d['degraded_tasks'])} | {cell(d['degraded_busy_s'], 0)} | "
+                         f"{cell(d['degraded_leg_nominal_s'], 1)} |")
     return "\n".join(lines)

@@ -36,13 +36,14 @@ def test_the_exposure_table_splits_failures_by_who_failed() -> None:
     an older study (no counts) get none."""
     def row(strategy: str, run: int, degraded: int, nominal: int, tasks: int) -> dict[str, float | int | str]:
         return {**_row(strategy, run, degraded + nominal, 0), "degraded_failures": degraded,
-                "nominal_failures": nominal, "degraded_tasks": tasks, "degraded_busy_s": 10.0 * tasks}
+                "nominal_failures": nominal, "degraded_tasks": tasks, "degraded_busy_s": 10.0 * tasks,
+                "degraded_leg_nominal_s": 2.0 * tasks}
 
     rows = [row("naive", 0, 3, 0, 8), row("naive", 1, 4, 1, 6),
             row("no_cooperation", 0, 4, 0, 20), row("no_cooperation", 1, 4, 0, 22)]
     table = report(summarize(rows)).splitlines()
     naive = next(line for line in table if line.startswith("| naive | 3.50"))
-    assert "| 0.50 [" in naive and "| 7.00 [" in naive and "| 70 [" in naive
+    assert "| 0.50 [" in naive and "| 7.00 [" in naive and "| 70 [" in naive and "| 14.0 [" in naive
     assert any(line.startswith("| no_cooperation | 4.00 [4.00, 4.00] | 0.00") for line in table)
     old = report(summarize([_row("naive", 0, 1, 4), _row("naive", 1, 2, 6)]))
     assert "degraded" not in old
