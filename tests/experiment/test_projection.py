@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from collections import defaultdict
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from mrta.config import load_config, replace
-from mrta.experiment.projection import project_experiment, schedule
+from mrta.experiment.projection import LEARN, _project, project_experiment, schedule
+from mrta.experiment.protocol import cells
 
 TINY = Path(__file__).resolve().parents[1] / "fixtures" / "tiny.yaml"
 
@@ -26,8 +29,24 @@ def test_projection_scales_with_runs_and_counts_the_sample() -> None:
     assert few["episodes_sampled"] == many["episodes_sampled"] == 1 + 2
     per_run = sum(many["episode_s_by_strategy"].values())
     assert many["projected_wall_s"] > 50 * per_run  # 200 runs of each strategy, 1 worker
-    assert many["projected_wall_s"] > few["projected_wall_s"]
     assert many["core_hours"] * 3600 == pytest.approx(many["projected_wall_s_cpu"], rel=1e-9)
+
+
+def test_projection_grows_with_the_runs_by_the_sampled_episode_time() -> None:
+    """The replay itself on fixed sampled durations (two separate samplings' wall times
+    differ by more than the small config's extra runs): on one worker, every extra run of
+    every (cell, strategy) adds its sampled episode time."""
+    cfg = load_config(TINY)
+    episode = {"wall_s": 0.5, "cpu_s": 0.4, "tasks": 10}
+    per_job: defaultdict[tuple[tuple[float, int], str], list[dict[str, Any]]] = defaultdict(list)
+    for c in cells(cfg):
+        per_job[((c.mu, c.n_poor), LEARN)].append({**episode, "wall_s": 2.0, "cpu_s": 2.0})
+        for s in cfg.experiment.strategies:
+            per_job[((c.mu, c.n_poor), s)].append(episode)
+    few, many = _project(cfg, per_job, 2, 1), _project(cfg, per_job, 200, 1)
+    jobs = len(cells(cfg)) * len(cfg.experiment.strategies)
+    assert many["projected_wall_s"] - few["projected_wall_s"] == pytest.approx(198 * jobs * 0.5)
+    assert many["projected_wall_s_cpu"] - few["projected_wall_s_cpu"] == pytest.approx(198 * jobs * 0.4)
 
 
 def test_physics_projection_also_projects_the_validation() -> None:
