@@ -360,9 +360,7 @@ class WheelDrive:
         if -ROLL_OMEGA < omega < ROLL_OMEGA:
             if -DRIVE_DEADBAND <= target <= DRIVE_DEADBAND or not driving(omega, target):
                 return applied
-            motor = self.motor
-            v = self.supply if self.battery is None else self.battery.voltage(self.charge, self.current)
-            line = motor.line(v, omega, True, motor.resistance if self.thermal is None else self.resistance)
+            line = self.motor.line(self.voltage, omega, True, self.resistance)
             along = applied if target > 0.0 else -applied  # N m toward the target
             delivered = line if line <= resist else min((along if along > 0.0 else 0.0) + resist, line)
             return delivered if target > 0.0 else -delivered
