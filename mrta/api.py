@@ -48,12 +48,14 @@ def load_config(path: str | Path, overrides: Iterable[Override] | Mapping[str, A
 
 def check_robots(cfg: Config, source: str = "<config>") -> None:
     """Every URDF of ``cfg`` exists (:class:`~mrta.config.ConfigError` naming ``source`` and
-    the key otherwise) and, on the physics backend or for a mixed team, is a supported
-    differential-drive robot (the one-line
+    the key otherwise), physical ``wheel_radius`` profiles are plausible for it
+    (:func:`~mrta.robots.check_profile_values`) and, on the physics backend or for a mixed
+    team, it is a supported differential-drive robot (the one-line
     :class:`~mrta.motion.physics.urdf_model.RobotModelError` naming the joint or link)."""
-    from mrta.robots import check_urdfs
+    from mrta.robots import check_profile_values, check_urdfs
 
     check_urdfs(cfg, source)
+    check_profile_values(cfg, source)
     if cfg.backend == "physics" or cfg.team.robots:
         robot_models(cfg, source)
 

@@ -10,10 +10,11 @@ with which nominal speed and turn rate it bids.
 from __future__ import annotations
 
 import importlib.util
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
-from mrta.config import Config, ConfigError, WheelsConfig
+from mrta.config import WHEEL_RADIUS_MIN_SHARE, Config, ConfigError, WheelsConfig
 from mrta.motion.base import MotionParams
 
 
@@ -108,3 +109,46 @@ def check_urdfs(cfg: Config, source: str) -> None:
             resolve_urdf(urdf)
         except FileNotFoundError as exc:
             raise ConfigError(f"{source}: {key}: {exc}") from None
+
+
+def urdf_wheel_radius(urdf: Path) -> float:
+    """The wheel radius (m) written in the URDF (the radius the controller believes)."""
+    root = ET.parse(urdf).getroot()
+    for link in root.iter("link"):
+        if "wheel" in link.get("name", ""):
+            for shape in ("cylinder", "sphere"):
+                geom = link.find(f"collision/geometry/{shape}")
+                if geom is not None:
+                    return float(geom.get("radius", "nan"))
+    raise ValueError(f"{urdf}: no wheel link with a cylinder or sphere collision shape")
+
+
+def wheel_radius_min(cfg: Config) -> float:
+    """The smallest plausible true wheel radius (m) of a ``wheel_radius`` profile on the
+    robot of ``cfg``: :data:`~mrta.config.WHEEL_RADIUS_MIN_SHARE` x its URDF's radius."""
+    return WHEEL_RADIUS_MIN_SHARE * urdf_wheel_radius(resolve_urdf(robot_urdf(cfg)))
+
+
+def check_profile_values(cfg: Config, source: str) -> None:
+    """The ``wheel_radius`` values of physical profiles (``profiles.robots`` and, when they
+    are drawn from it, ``profiles.ranges.wheel_radius``) are at least
+    :func:`wheel_radius_min`: else a :class:`ConfigError` naming ``source`` and the key."""
+    pr = cfg.profiles
+    if pr.mode != "physical":
+        return
+    fixed = [(f"profiles.robots[{i}].value", r.value) for i, r in enumerate(pr.robots)
+             if r.profile == "wheel_radius" and r.value is not None]
+    drawn = "wheel_radius" in pr.draw and pr.target_ratio is None
+    if not fixed and not drawn:
+        return
+    try:
+        lo = wheel_radius_min(cfg)
+    except (FileNotFoundError, ValueError, ET.ParseError) as exc:
+        raise ConfigError(f"{source}: profiles: wheel_radius needs the URDF's wheel radius: {exc}") from None
+    if drawn:
+        fixed.insert(0, ("profiles.ranges.wheel_radius", min(pr.ranges.wheel_radius)))
+    for key, value in fixed:
+        if value < lo:
+            raise ConfigError(f"{source}: {key}: expected a true wheel radius >= {lo:g} m "
+                              f"({WHEEL_RADIUS_MIN_SHARE:g} x the URDF's {lo / WHEEL_RADIUS_MIN_SHARE:g} m: "
+                              f"a smaller wheel is a different robot), got {value:g}")

@@ -194,3 +194,32 @@ def test_a_drift_study_that_scores_nan_does_not_exit_0(tmp_path: Path, capsys: p
                           "--set", "experiment.runs=1", "--out", str(tmp_path / "d")], capsys)
     assert_one_line_error(rc, err, "scored NaN", "naive")
     assert (tmp_path / "d" / "drift.json").exists()
+
+
+# -- implausible profile values -------------------------------------------------------
+
+@pytest.mark.parametrize("profiles, key", [
+    ({"ranges": {"wheel_radius": [0.02, 0.04]}}, "profiles.ranges.wheel_radius"),
+    ({"robots": [{"robot": 1, "profile": "wheel_radius", "value": 0.014}]}, "profiles.robots[0].value"),
+])
+def test_a_wheel_a_fraction_of_the_urdfs_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                   profiles: dict, key: str) -> None:
+    """A 0.014 m wheel on the 0.05 m diffbot validated (the realistic team had one): the
+    chassis rides 4 mm above the floor; a wrong wheel is at least 0.6 of the URDF's."""
+    cfg = tmp_path / "c.yaml"
+    data = yaml.safe_load(Path(TINY).read_text())
+    cfg.write_text(yaml.safe_dump({**data, "profiles": {"mode": "physical", **profiles}}))
+    rc, _, err = run_cli(["validate", str(cfg)], capsys)
+    assert_one_line_error(rc, err, f"{key}: expected a true wheel radius >= 0.03 m (0.6 x the URDF's 0.05 m")
+
+
+def test_a_plausible_wheel_and_solved_severities_validate(tmp_path: Path,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """The default range [0.032, 0.04] m passes, and with profiles.target_ratio the range is
+    not used (the solver keeps to the limit itself), so it is not checked."""
+    data = yaml.safe_load(Path(TINY).read_text())
+    for profiles in ({}, {"ranges": {"wheel_radius": [0.01, 0.04]}, "target_ratio": [1.5, 2.0]}):
+        cfg = tmp_path / "c.yaml"
+        cfg.write_text(yaml.safe_dump({**data, "profiles": {"mode": "physical", **profiles}}))
+        rc, _, err = run_cli(["validate", str(cfg)], capsys)
+        assert rc == 0, err

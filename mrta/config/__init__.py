@@ -24,6 +24,7 @@ from mrta.config.fields import (
     PROFILES,
     REWARD_SHAPES,
     STRATEGIES,
+    WHEEL_RADIUS_MIN_SHARE,
     ConfigError,
 )
 from mrta.config.loading import (
@@ -70,7 +71,7 @@ from mrta.names import BACKENDS, PROFILE_KINDS, SURFACE_KINDS
 __all__ = [
     "BACKENDS", "CHANGE_DETECTORS", "LEARNERS", "LEG_MAX_ARENA_LIMIT", "LEG_MAX_ARENA_SHARE",
     "OBSTACLE_EDGE_CLEARANCE", "PROFILES", "PROFILE_KINDS", "PROFILE_VALUE_MAX", "REWARD_SHAPES",
-    "STRATEGIES", "SURFACE_KINDS",
+    "STRATEGIES", "SURFACE_KINDS", "WHEEL_RADIUS_MIN_SHARE",
     "ArenaConfig", "AuctionConfig", "CalibrationConfig", "ChangeDetectionConfig", "Config",
     "ConfigError", "DegradationConfig", "DrivetrainConfig", "EnvConfig", "ExperimentConfig",
     "LearningConfig", "ObstacleShape", "ObstaclesConfig", "OdometryConfig", "PhaseModelConfig",

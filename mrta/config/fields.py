@@ -25,6 +25,11 @@ PROFILES = Choices("profile")
 PROFILE_VALUE_MAX = {"payload": 25.0, "weak_motor": 2.5, "wheel_radius": 0.5,
                      "low_traction": 3.0, "battery": 1.0e6, "tyre": 0.5, "aged_battery": 1.0,
                      "hot_motor": 2.5}
+#: The smallest plausible true wheel radius of a ``wheel_radius`` profile, as a share of the
+#: URDF's (believed) radius: a wrong or worn wheel, not a different robot. On the shipped
+#: diffbot (0.05 m wheels, chassis bottom 0.01 m below the axle) 0.6 leaves half the
+#: ground clearance (0.02 of 0.04 m); the default drawn range [0.032, 0.04] m lies above it.
+WHEEL_RADIUS_MIN_SHARE = 0.6
 #: m between a generated obstacle's centre and the arena edge, beyond its half diagonal
 OBSTACLE_EDGE_CLEARANCE = 1.5
 #: profiles.calibration.leg_max when null: this share of arena.size (30 m in the default 50 m)

@@ -49,6 +49,7 @@ from scipy.optimize import brentq
 from mrta.config import Config, RobotProfile, profile_value_max, replace
 from mrta.experiment.calibration import Leg, drive_legs
 from mrta.experiment.store import atomic_write
+from mrta.robots import wheel_radius_min
 
 log = logging.getLogger(__name__)
 
@@ -67,11 +68,10 @@ SWEEP_GRID: dict[str, tuple[float, ...]] = {
 #: the nominal body's value of each kind (its ratio is the nominal robot's)
 NOMINAL_VALUE = {kind: grid[0] for kind, grid in SWEEP_GRID.items()}
 #: the physical limit of the kinds that degrade as their value falls (the others' limit is
-#: the plausibility bound :func:`mrta.config.profile_value_max`): torque limit N m (below the
-#: gearbox's Coulomb friction), true wheel radius m (a fifth of the URDF's), tyre friction,
-#: battery capacity A s, state of health
-FALLING_LIMIT = {"weak_motor": 0.01, "wheel_radius": 0.01, "low_traction": 0.02,
-                 "battery": 20.0, "aged_battery": 0.1}
+#: the plausibility bound :func:`mrta.config.profile_value_max`; wheel_radius's is
+#: :func:`mrta.robots.wheel_radius_min`): torque limit N m (below the gearbox's Coulomb
+#: friction), tyre friction, battery capacity A s, state of health
+FALLING_LIMIT = {"weak_motor": 0.01, "low_traction": 0.02, "battery": 20.0, "aged_battery": 0.1}
 TARGET_TOL = 0.02  # the solver stops when |ratio - target| <= this share of the target
 EDGE_TOL = 0.01  # the movable edge is found to this share of the bracket
 EDGE_STEPS = 12  # bisection steps at most for the movable edge
@@ -147,6 +147,7 @@ def run_sweep(cfg: Config, rough: str = "gravel", target: float = 2.0,
                                     "leg_max_m": cal.leg_max, "turn_max_rad": cal.turn_max,
                                     "dwell_s": cfg.tasks.dwell, "same_for_every_value": True},
                            "grid": {k: list(SWEEP_GRID[k]) for k in chosen},
+                           "limits": {k: solve_limit(k, cfg) for k in chosen},
                            "ratios": {}, "severity": {}}
     for floor in (cfg.arena.floor, rough):
         fcfg = severity_config(cfg, floor)
@@ -164,8 +165,22 @@ def run_sweep(cfg: Config, rough: str = "gravel", target: float = 2.0,
     return doc
 
 
+def beyond_limit(kind: str, value: float, limit: float) -> bool:
+    """Whether ``value`` of ``kind`` lies beyond its :func:`solve_limit` ``limit`` (below it
+    for the kinds that degrade as their value falls, above it for the others)."""
+    falling = kind in FALLING_LIMIT or kind == "wheel_radius"
+    return value < limit if falling else value > limit
+
+
+def _beyond(doc: dict[str, Any], kind: str, value: float) -> bool:
+    limit = doc.get("limits", {}).get(kind)
+    return limit is not None and beyond_limit(kind, value, limit)
+
+
 def sweep_table(doc: dict[str, Any]) -> str:
-    """Markdown: one row per (kind, value), the ratio on each floor."""
+    """Markdown: one row per (kind, value), the ratio on each floor; a value beyond the
+    kind's plausible limit (:func:`solve_limit`, which the target solver keeps to) is
+    marked."""
     floors = doc["floors"]
     lines = [f"| profile | value | {' | '.join(f'ratio on {f}' for f in floors)} |",
              "|---|---|" + "---|" * len(floors)]
@@ -180,7 +195,8 @@ def sweep_table(doc: dict[str, Any]) -> str:
     for kind in doc["grid"]:
         for i, v in enumerate(doc["grid"][kind]):
             cells = [cell(doc["ratios"][f][kind][i]) for f in floors]
-            lines.append(f"| {kind} | {v:g} | {' | '.join(cells)} |")
+            mark = " (beyond the plausible limit)" if _beyond(doc, kind, v) else ""
+            lines.append(f"| {kind} | {v:g}{mark} | {' | '.join(cells)} |")
     return "\n".join(lines)
 
 
@@ -193,8 +209,10 @@ def severity_table(doc: dict[str, Any]) -> str:
                                    f"{s['ratio_hi']:.3f} at {s['hi']:g}")
             lines.append(f"| {kind} | none | {why} |")
         else:
+            tail = (f"; beyond the plausible limit {doc['limits'][kind]:.4g}: the target solver "
+                    f"does not use it" if _beyond(doc, kind, s["value"]) else "")
             lines.append(f"| {kind} | {s['value']:.4g} | brentq in [{s['lo']:g}, {s['hi']:g}], "
-                         f"{len(s['evaluations'])} evaluations |")
+                         f"{len(s['evaluations'])} evaluations{tail} |")
     return "\n".join(lines)
 
 
@@ -222,8 +240,11 @@ def write_sweep(doc: dict[str, Any], out: Path) -> list[Path]:
     return paths
 
 
-def solve_limit(kind: str) -> float:
-    """The worst physically meaningful value of ``kind`` (the solver's bracket end)."""
+def solve_limit(kind: str, cfg: Config) -> float:
+    """The worst physically meaningful value of ``kind`` on the robot of ``cfg`` (the
+    solver's bracket end): the plausible true wheel radius for ``wheel_radius``."""
+    if kind == "wheel_radius":
+        return wheel_radius_min(cfg)
     return FALLING_LIMIT[kind] if kind in FALLING_LIMIT else profile_value_max(kind)
 
 
@@ -282,7 +303,7 @@ class TargetSolver:
         legs, and its ratio (the largest ratio ``kind`` reaches, or at least :attr:`top`)."""
         if kind in self.reaches:
             return self.reaches[kind]
-        lo, limit = NOMINAL_VALUE[kind], solve_limit(kind)
+        lo, limit = NOMINAL_VALUE[kind], solve_limit(kind, self.cfg)
         best = (limit, self.ratio(kind, limit))
         if math.isinf(best[1]):
             best, hi = (lo, self.ratio(kind, lo)), limit

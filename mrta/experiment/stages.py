@@ -73,7 +73,7 @@ def calibration_key(cfg: Config) -> str:
         return base
     solver = json.dumps([base, severity.NOMINAL_VALUE, severity.FALLING_LIMIT, severity.TARGET_TOL,
                          severity.EDGE_TOL, severity.EDGE_STEPS,
-                         {k: severity.solve_limit(k) for k in cfg.profiles.draw if k in severity.NOMINAL_VALUE}])
+                         {k: severity.solve_limit(k, cfg) for k in cfg.profiles.draw if k in severity.NOMINAL_VALUE}])
     return hashlib.sha256(solver.encode()).hexdigest()
 
 

@@ -153,15 +153,16 @@ def test_the_saved_calibration_is_keyed_by_the_phase_fit(monkeypatch: pytest.Mon
 def test_calibration_solves_the_target_and_the_team_is_built_from_it(tmp_path: Path) -> None:
     """In physics: calibration.json holds the target, the solved value and the achieved
     ratio on the full legs; the team's true factor is the achieved ratio; the same seed
-    gives the same file, and the stage reuses it."""
-    cfg = config_from_dict(DOC)
+    gives the same file, and the stage reuses it. (On ground truth the controller speeds a
+    smaller wheel up to its wheel-speed limit: the plausible 0.03 m wheel reaches ~1.3.)"""
+    cfg = config_from_dict({**DOC, "profiles": {**DOC["profiles"], "target_ratio": [1.2, 1.25]}})
     calibration = calibrate_stage(cfg, tmp_path / "a")
     doc = json.loads((tmp_path / "a" / "calibration.json").read_text())
     (robot,) = [e for e in doc["cells"][0]["robots"] if e["target_ratio"] is not None]
-    assert 1.5 <= robot["target_ratio"] <= 1.6
+    assert 1.2 <= robot["target_ratio"] <= 1.25
     assert robot["solve"]["kind"] == "wheel_radius" and robot["profile"]["wheel_radius_m"] == robot["solve"]["value"]
     assert robot["solve"]["solve_ratio"] == pytest.approx(robot["target_ratio"], rel=severity.TARGET_TOL)
-    assert 0.02 < robot["solve"]["value"] < 0.05 and 1.3 < robot["ratio_mean"] < 1.8
+    assert 0.03 <= robot["solve"]["value"] < 0.05 and 1.1 < robot["ratio_mean"] < 1.4
     team = cell_team(cfg, cells(cfg)[0], calibration)
     assert team.true_factors[robot["robot"]] == robot["ratio_mean"]
     assert team.profiles[robot["robot"]].value == robot["solve"]["value"]  # type: ignore[union-attr]
@@ -179,3 +180,30 @@ def test_validate_says_the_profiles_are_solved_by_the_calibration(capsys: pytest
     path.write_text(yaml.safe_dump(DOC))
     assert main(["validate", str(path)]) == 0
     assert "solved for a drawn target ratio by the calibration (poor)" in capsys.readouterr().out
+
+
+def test_the_solver_keeps_a_wheel_radius_to_the_plausible_share_of_the_urdfs() -> None:
+    """A smaller wheel always moves, slower the smaller it is (ratio ~ believed / true):
+    the solver's bracket ends at 0.6 x the URDF's 0.05 m, so a target beyond that
+    wheel's ratio is not reached, though a 0.017 m wheel would give it."""
+    def smaller(value: float) -> float:
+        return 1.02 * 0.05 / value
+
+    s = FakeSolver(config_from_dict(DOC), 3.5, {"wheel_radius": smaller})
+    assert severity.solve_limit("wheel_radius", s.cfg) == pytest.approx(0.03)
+    edge, top = s.reach("wheel_radius")
+    assert edge == pytest.approx(0.03) and top == pytest.approx(1.7)
+    assert s.solve("wheel_radius", 3.0) is None
+    found = s.solve("wheel_radius", 1.5)
+    assert found is not None and found["value"] == pytest.approx(0.034, rel=severity.TARGET_TOL)
+
+
+def test_the_sweep_marks_values_beyond_the_plausible_limit() -> None:
+    doc = {"floors": ["concrete"], "target": 2.0, "grid": {"wheel_radius": [0.05, 0.02]},
+           "limits": {"wheel_radius": 0.03},
+           "ratios": {"concrete": {"wheel_radius": [{"ratio": 1.02}, {"ratio": 2.6}]}},
+           "severity": {"wheel_radius": {"value": 0.025, "lo": 0.05, "hi": 0.02, "evaluations": [1, 2]}}}
+    rows = severity.sweep_table(doc).splitlines()
+    assert rows[2] == "| wheel_radius | 0.05 | 1.020 |"
+    assert rows[3] == "| wheel_radius | 0.02 (beyond the plausible limit) | 2.600 |"
+    assert "beyond the plausible limit 0.03: the target solver does not use it" in severity.severity_table(doc)

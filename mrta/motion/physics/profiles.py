@@ -58,6 +58,7 @@ from mrta.motion.physics.motor import (
 )
 from mrta.names import PROFILE_KINDS
 from mrta.registry import plugin
+from mrta.robots import urdf_wheel_radius
 from mrta.world.surfaces import SURFACE_PRESETS, Surface
 
 #: the default floor the profiles' values refer to (tyre c_rr, low_traction friction)
@@ -81,18 +82,6 @@ class BodyState:
     radius: float = 0.05
     normal: float = 0.0
     contact: list[int] = dataclasses.field(default_factory=lambda: [-1, -1, -1])
-
-
-def urdf_wheel_radius(urdf: Path) -> float:
-    """The wheel radius (m) written in the URDF (the radius the controller believes)."""
-    root = ET.parse(urdf).getroot()
-    for link in root.iter("link"):
-        if "wheel" in link.get("name", ""):
-            for shape in ("cylinder", "sphere"):
-                geom = link.find(f"collision/geometry/{shape}")
-                if geom is not None:
-                    return float(geom.get("radius", "nan"))
-    raise ValueError(f"{urdf}: no wheel link with a cylinder or sphere collision shape")
 
 
 def body_urdf(urdf: Path, profile: RobotProfile | None) -> Path:
