@@ -40,105 +40,34 @@ from pathlib import Path
 import numpy as np
 import pybullet as p
 
-from mrta.config import ObstaclesConfig, PhysicsConfig, RobotConfig
+from mrta.config import PhysicsConfig, RobotConfig
 from mrta.estimator import path_time, remaining_leg_time
 from mrta.motion.avoidance import arena_walls
 from mrta.motion.base import Completion, Event, Failure, Fault, Task, WorldSpec, check_index
 from mrta.motion.physics import client, diffbot, profiles, urdf_model
 from mrta.motion.physics import recovery as rec
+from mrta.motion.physics.bodies import COMMAND_EPS, FORCE_EPS, TRACK_EPS
+from mrta.motion.physics.bot import DEAD, DRIVE, IDLE, TIME_EPS, WAIT, Bot
 from mrta.motion.physics.controller import ControllerGains, control, reads_yaw_rate
-from mrta.motion.physics.footprint import body_box
-from mrta.motion.physics.motor import WheelDrive
+from mrta.motion.physics.failures import Recovering
 from mrta.motion.physics.obstacles import build_obstacles
 from mrta.motion.physics.odometry import Odometry
-from mrta.motion.physics.waypoints import path_remaining, plan_leg
+from mrta.motion.physics.waypoints import path_remaining
 from mrta.motion.physics.yielding import MARGIN, Yielding, target_occupied
 from mrta.rng import generator
 from mrta.robots import RobotSpec
-from mrta.world import Obstacle, PathPlanner
+from mrta.world import PathPlanner
 from mrta.world.surfaces import CELL, Ground
 
 log = logging.getLogger(__name__)
 
-IDLE, WAIT, DRIVE, DEAD = 0, 1, 2, 3
 FAULT_KINDS = ("disable", "tip", "push_out")
 PROGRESS_EPS = 0.05  # s of nominal time that count as progress for the stall detector
 REST_SPEED = 2e-3  # m/s: a base slower than this (and REST_TURN) is at rest
 REST_TURN = 1e-2  # rad/s
-COMMAND_EPS = 0.02  # rad/s (1 mm/s at the rim): smaller wheel-speed changes are not re-sent
-FORCE_EPS = 1e-3  # N m: smaller changes of a wheel's torque limit are not re-sent
-TRACK_EPS = 0.05  # rad/s: a wheel this close to its command is tracking it (the default
-#                   motor's line moves by 1e-3 N m = FORCE_EPS over 0.05 rad/s)
-_EPS_T = 1e-9
-RECOVERY_SENSING = 2.5  # m: robots this close are obstacles of the re-plan after a recovery
 
 
-class _Bot:
-    """Mutable per-robot state (pose is always measured from PyBullet)."""
-
-    __slots__ = ("body", "queue", "mode", "turning", "factor", "wait_until", "pending",
-                 "best", "best_t", "disabled", "cmd", "last", "tx", "ty", "t_arrival", "state",
-                 "profiled", "path", "wp", "rest", "disturbed", "omega", "stale", "tracking",
-                 "recoveries", "phases", "phase", "phase_until", "held", "model", "joints",
-                 "drive_joints", "gains", "inv_speed", "inv_turn", "js", "js_at", "placed",
-                 "flat_cell", "geom", "ox", "oy", "pose", "pose_at", "stateful")
-
-    def __init__(self, body: int, state: profiles.BodyState, profiled: bool,
-                 model: diffbot.RobotModel) -> None:
-        self.body = body
-        self.model = model  # what the controller believes (the URDF's geometry)
-        self.geom = model.geometry
-        self.ox, self.oy = model.com_offset[0], model.com_offset[1]  # m: base CoM off the axle
-        self.joints = list(model.wheel_joints)  # (left, right): the encoders
-        self.drive_joints = list(model.drive_joints or model.wheel_joints)
-        self.gains = ControllerGains()  # the robot's nominal speed and turn rate (reset)
-        self.inv_speed = self.inv_turn = 1.0  # 1 / gains.speed (s/m), 1 / gains.turn_rate (s/rad)
-        self.state = state  # physical profile: torque limits, axle height, battery
-        self.stateful = state.drive.stateful  # its drivetrain's state changes with time
-        self.profiled = profiled  # physical team: the body makes it slow, never its factor
-        self.queue: list[Task] = []
-        self.mode = IDLE
-        self.turning = True
-        self.factor = 1.0
-        self.wait_until = 0.0  # s: at rest until then (dwell end or assignment time)
-        self.pending = False  # a dwell is under way; its task completes at wait_until
-        self.best = math.inf  # best nominal progress measure of this leg, s
-        self.best_t = 0.0  # when it was reached, s
-        self.disabled = False
-        self.cmd = [0.0, 0.0]  # reused wheel-speed list, rad/s
-        self.last = (math.nan, math.nan)  # last wheel speeds sent, rad/s
-        self.tx = self.ty = 0.0  # current waypoint (the target on a straight leg), m
-        self.t_arrival = 0.0
-        self.path: tuple[tuple[float, float], ...] = ()  # waypoints of the leg, m
-        self.wp = 0  # index of the current waypoint in path
-        self.rest = 0.0  # nominal drive time (s) of the path after the current waypoint
-        self.disturbed = False  # a fault moved the body: the detectors always watch it
-        self.omega = (0.0, 0.0)  # wheel speeds measured at the last drive update, rad/s
-        self.stale = False  # the torque limits of the last command changed: re-send
-        self.tracking = False  # both wheels were within TRACK_EPS of the command last read
-        self.recoveries = 0  # recoveries on the leg under way
-        self.phases: list[tuple[int, float, float, float]] = []  # recovery phases still to run
-        self.phase = rec.NONE  # recovery phase under way
-        self.phase_until = 0.0  # s: its end
-        self.held = False  # believes it has arrived, is not there, has no fix: stands
-        # wheel joint states (left, right angle rad; speed rad/s; applied torque N m) read
-        # at physics step js_at (-1: none): one read per step serves every user
-        self.js = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        self.js_at = -1
-        # (x, y, cos yaw, sin yaw) of the axle at the last contact update (None: none yet);
-        # the surfaces under a robot that has not moved at all are the same
-        self.placed: tuple[float, float, float, float] | None = None
-        # (row, column) of the raster cell of the ground the axle centre was in at the last
-        # contact update, when that cell and its neighbours are one surface and the contacts
-        # are set to it (None: otherwise): while the centre stays in it nothing can change
-        self.flat_cell: tuple[int, int] | None = None
-        # the axle pose (x m, y m, yaw rad) read at physics step pose_at (-1: none): the
-        # body cannot move without a step, a placement or a fault, which clear it
-        self.pose = (0.0, 0.0, 0.0)
-        self.pose_at = -1
-
-
-class PhysicsBackend:
+class PhysicsBackend(Recovering):
     """:class:`~mrta.motion.base.MotionBackend` on one private PyBullet client.
 
     physics: the PyBullet settings; arena_walls: build walls around the arena;
@@ -177,7 +106,7 @@ class PhysicsBackend:
         self.dt = physics.dt  # s: physics.profile_dt for teams with physical profiles
         self.iterations = physics.solver_iterations  # profile_solver_iterations for those
         self._cid = client.connect(physics.gui)
-        self._bots: list[_Bot] = []
+        self._bots: list[Bot] = []
         self._world: WorldSpec | None = None
         self._faults: list[Fault] = []
         self._base = 0.0  # physics time = _base + _n * dt
@@ -263,32 +192,6 @@ class PhysicsBackend:
             odo.start(i, self._pose(i), self._wheel_angles(i), 0.0)
         return odo
 
-    def _joint_states(self, bot: _Bot) -> tuple[float, float, float, float, float, float]:
-        """The wheels of ``bot`` now: (left, right) angles rad, (left, right) speeds rad/s,
-        (left, right) applied torques N m; read from PyBullet once per physics step (the
-        state cannot change without a step, a placement or a fault, which clear it)."""
-        if bot.js_at != self.steps:
-            return self._read_joints(bot)
-        return bot.js
-
-    def _read_joints(self, bot: _Bot) -> tuple[float, float, float, float, float, float]:
-        """Read the wheels of ``bot`` from PyBullet now into its cache (see
-        :meth:`_joint_states`, which callers use unless they checked the cache)."""
-        (ql, wl, _, tl), (qr, wr, _, tr) = p.getJointStates(bot.body, bot.joints, self._cid)
-        bot.js, bot.js_at = (ql, qr, wl, wr, tl, tr), self.steps
-        return bot.js
-
-    def _wheel_angles(self, i: int) -> tuple[float, float]:
-        """The wheel encoders of robot ``i``: (left, right) joint angles, rad."""
-        js = self._joint_states(self._bots[i])
-        return js[0], js[1]
-
-    def _believed(self, i: int) -> tuple[float, float, float]:
-        """The pose robot ``i`` believes it has (its odometry, or the true pose)."""
-        if self.odometry is None:
-            return self._pose(i)
-        return self.odometry.pose[i]
-
     def _build_world(self, world: WorldSpec) -> None:
         """Reset the PyBullet simulation and load the ground, walls and robots."""
         cfg, cid = self.cfg, self._cid
@@ -317,7 +220,7 @@ class PhysicsBackend:
             diffbot.set_collision_groups(cid, body, own, cfg.robot_collisions)
             drivetrain = urdf_model.scaled_drivetrain(cfg.drivetrain, own.geometry.max_wheel_speed,
                                                       own.max_torque)
-            bot = _Bot(body, profiles.apply_profile(cid, body, own, prof, own.height, drivetrain),
+            bot = Bot(body, profiles.apply_profile(cid, body, own, prof, own.height, drivetrain),
                        bool(world.profiles), believed)
             self._place(bot, float(x), float(y), float(yaw))
             self._set_contacts(bot, float(x), float(y), math.cos(yaw), math.sin(yaw))
@@ -335,7 +238,7 @@ class PhysicsBackend:
         bots = []
         for i, (bot, state0, (x, y, yaw)) in enumerate(zip(
                 self._bots, self._states0, np.asarray(world.initial_poses, dtype=float))):
-            fresh = _Bot(bot.body, copy.deepcopy(state0), bot.profiled, bot.model)
+            fresh = Bot(bot.body, copy.deepcopy(state0), bot.profiled, bot.model)
             prof = world.profiles[i] if i < len(world.profiles) else None
             if prof is not None and prof.soc is not None:
                 fresh.state.drive.set_soc(prof.soc)
@@ -380,7 +283,7 @@ class PhysicsBackend:
         events: list[Event] = []
         dt, every, cid = self.dt, self.cfg.control_every, self._cid
         step = p.stepSimulation
-        limit = target + _EPS_T
+        limit = target + TIME_EPS
         while True:
             if not self._busy:
                 if stop_when_idle:
@@ -456,10 +359,10 @@ class PhysicsBackend:
     def _finish_dwells(self, target: float, events: list[Event]) -> None:
         """Emit completions of dwells that end after the last step but by ``target``."""
         for i, bot in enumerate(self._bots):
-            if bot.mode == WAIT and bot.pending and bot.wait_until <= target + _EPS_T:
+            if bot.mode == WAIT and bot.pending and bot.wait_until <= target + TIME_EPS:
                 self._complete(i, bot, events)
 
-    def _complete(self, i: int, bot: _Bot, events: list[Event]) -> None:
+    def _complete(self, i: int, bot: Bot, events: list[Event]) -> None:
         task = bot.queue.pop(0)
         bot.pending = False
         if not bot.queue:
@@ -473,7 +376,7 @@ class PhysicsBackend:
         and :func:`controller.nominal_progress`) and unchanged wheel commands are not re-sent.
         """
         t = self._base + self._n * self.dt
-        while self._faults and self._faults[0].time <= t + _EPS_T:
+        while self._faults and self._faults[0].time <= t + TIME_EPS:
             self._inject(self._faults.pop(0))
         assert self._world is not None and self.model is not None
         cid, steps, odo, no_phase = self._cid, self.steps, self.odometry, rec.NONE
@@ -497,7 +400,7 @@ class PhysicsBackend:
             if mode == DEAD:
                 continue
             if unwatched and not bot.disturbed and (
-                    mode == IDLE or (mode == WAIT and t + _EPS_T < bot.wait_until)):
+                    mode == IDLE or (mode == WAIT and t + TIME_EPS < bot.wait_until)):
                 if bot.stateful:  # at rest: nothing can move it
                     self._rest_drive(bot, t)
                 continue
@@ -544,7 +447,7 @@ class PhysicsBackend:
                     if abs(fl - forces[0]) > FORCE_EPS or abs(fr - forces[1]) > FORCE_EPS:
                         bot.stale = True
             if mode == WAIT:
-                if t + _EPS_T < bot.wait_until:
+                if t + TIME_EPS < bot.wait_until:
                     continue
                 if bot.pending:
                     self._complete(i, bot, events)
@@ -641,51 +544,6 @@ class PhysicsBackend:
                     if j != i and b.mode != DRIVE]
         return target_occupied(i, tx, ty, standing, reach)
 
-    def _start_recovery(self, i: int, bot: _Bot, t: float) -> None:
-        """No progress: start recovery number ``bot.recoveries + 1`` of this leg."""
-        bot.recoveries += 1
-        self.recoveries += 1
-        bot.phases = rec.phase_plan(self.robot.recovery, bot.gains.turn_rate, bot.recoveries,
-                                    bot.factor, i / len(self._bots))
-        log.info("robot %d recovers at %.3f s (%d of %d on this leg)", i, t, bot.recoveries,
-                 self.robot.recovery.max_recoveries)
-        self._next_phase(bot, t)
-
-    def _next_phase(self, bot: _Bot, t: float) -> None:
-        """Run the next recovery phase (open loop, timed), or end the recovery."""
-        if not bot.phases:
-            bot.phase = rec.NONE
-            return
-        bot.phase, duration, v, w = bot.phases.pop(0)
-        bot.phase_until = t + duration
-        left, right = rec.phase_wheels(v, w, bot.model.geometry, bot.factor)
-        self._send(bot, left, right)
-
-    def _recovery_step(self, i: int, bot: _Bot, t: float,
-                       pose: tuple[float, float, float]) -> None:
-        """A control update of a recovering robot: next phase when due; after the last one
-        re-plan the leg from the believed ``pose`` and restart the progress watch."""
-        if t + _EPS_T < bot.phase_until:
-            return
-        self._next_phase(bot, t)
-        if bot.phase == rec.NONE:
-            self._send(bot, 0.0, 0.0)
-            near = [self._body_obstacle(j) for j, other in enumerate(self._bots) if j != i and
-                    math.dist(self._pose(j)[:2], pose[:2]) < RECOVERY_SENSING]
-            self._replan(bot, pose, self._base_planner().with_obstacles(near) if near else None)
-            bot.turning, bot.held = True, False
-            bot.best, bot.best_t = math.inf, t
-
-    def _replan(self, bot: _Bot, pose: tuple[float, float, float],
-                planner: PathPlanner | None = None) -> None:
-        """Plan the rest of the leg under way from ``pose`` (the believed one), on
-        ``planner`` (default: the episode's, with the failed robots' bodies)."""
-        task = bot.queue[0]
-        bot.path = plan_leg(planner or self.planner, pose, task.x, task.y)
-        bot.wp = 0
-        bot.tx, bot.ty = bot.path[0]
-        bot.rest = path_remaining(bot.path, 0, 1.0 / bot.gains.speed)
-
     def _make_yielding(self, world: WorldSpec) -> Yielding | None:
         """ORCA for this episode's bodies when ``physics.avoidance`` is ``orca``."""
         if self.cfg.avoidance != "orca" or self.model is None:
@@ -719,7 +577,7 @@ class PhysicsBackend:
             if bot.mode == DRIVE and bot.queue and bot.phase == rec.NONE:
                 self._replan(bot, self._believed(i))
 
-    def _start_leg(self, i: int, bot: _Bot, t: float, pose: tuple[float, float, float]) -> None:
+    def _start_leg(self, i: int, bot: Bot, t: float, pose: tuple[float, float, float]) -> None:
         """Start the leg to the head of the task list from the believed ``pose``."""
         assert self._world is not None
         task = bot.queue[0]
@@ -733,198 +591,7 @@ class PhysicsBackend:
         if not bot.state.drive.stateful:  # (a stateful drive was updated this period)
             self._update_drive(bot, t)
 
-    def _send(self, bot: _Bot, left: float, right: float) -> None:
-        """Command wheel speeds (rad/s) with the drivetrain's torque limits toward them."""
-        if bot.disabled:
-            left = right = 0.0
-        cmd = bot.cmd
-        cmd[0], cmd[1] = left, right
-        drive, forces = bot.state.drive, bot.state.forces
-        knee = drive.knee
-        if -knee <= left <= knee and -knee <= right <= knee:  # the flat part of the line
-            pl, pr = bot.last
-            forces[0], forces[1] = drive.pair_flat_limits(pl, pr, left, right)
-        else:  # the limit depends on the wheel's speed now
-            if self.model is not None:
-                js = self._joint_states(bot)
-                bot.omega = (js[2], js[3])
-            wl, wr = bot.omega
-            forces[0], forces[1] = drive.pair_limits(wl, wr, left, right)
-        bot.last = (left, right)
-        bot.stale = bot.tracking = False
-        if self.model is None:
-            return
-        fl, fr = forces[0], forces[1]
-        if fl < 0.0 or fr < 0.0:  # the resistance beats the motor: that wheel is braked
-            diffbot.drive(self._cid, bot.body, bot.drive_joints,
-                          [left if fl >= 0.0 else 0.0, right if fr >= 0.0 else 0.0],
-                          [fl if fl >= 0.0 else -fl, fr if fr >= 0.0 else -fr])
-        else:
-            diffbot.drive(self._cid, bot.body, bot.drive_joints, cmd, forces)
-
-    def _update_drive(self, bot: _Bot, t: float) -> None:
-        """Measure the wheels, advance the drivetrain (battery, heating) to ``t`` s and mark
-        the command stale when its torque limits moved by more than FORCE_EPS; a robot
-        that is not driving gets them at once (its command does not change). A fixed-supply
-        drive commanded below its knee speed has nothing to update (see :meth:`_send`), nor
-        one whose wheels track an unchanged command (their limits were evaluated at it)."""
-        drive = bot.state.drive
-        if not drive.stateful:
-            knee, (left, right) = drive.knee, bot.last
-            if bot.tracking or (-knee <= left <= knee and -knee <= right <= knee):
-                return
-        self._drive_law(bot, t, drive)
-
-    def _drive_law(self, bot: _Bot, t: float, drive: WheelDrive) -> None:
-        """:meth:`_update_drive` past its early exits (``drive`` is ``bot.state.drive``)."""
-        js = self._joint_states(bot)
-        wl, wr = js[2], js[3]
-        bot.omega = (wl, wr)
-        last = bot.last
-        if drive.stateful:
-            left, right = drive.update(bot.omega, (js[4], js[5]), last, t)
-        else:
-            left, right = drive.pair_limits(wl, wr, last[0], last[1])
-            bot.tracking = -TRACK_EPS < wl - last[0] < TRACK_EPS and \
-                -TRACK_EPS < wr - last[1] < TRACK_EPS
-        forces = bot.state.forces
-        if abs(left - forces[0]) > FORCE_EPS or abs(right - forces[1]) > FORCE_EPS:
-            bot.stale = True
-            if bot.mode != DRIVE and not bot.disabled:
-                self._send(bot, bot.last[0], bot.last[1])
-
-    def _rest_drive(self, bot: _Bot, t: float) -> None:
-        """A robot at rest, not watched: its drivetrain advances at zero wheel speed and
-        torque (the battery feeds the electronics, the motor cools)."""
-        bot.omega = (0.0, 0.0)
-        left, right = bot.state.drive.update(bot.omega, (0.0, 0.0), bot.last, t)
-        forces = bot.state.forces
-        if (abs(left - forces[0]) > FORCE_EPS or abs(right - forces[1]) > FORCE_EPS) \
-                and not bot.disabled:
-            self._send(bot, bot.last[0], bot.last[1])
-
-    def _set_contacts(self, bot: _Bot, x: float, y: float, c: float, s: float) -> None:
-        """Contact coefficients for the surfaces under the wheels and the caster of a robot
-        whose axle centre is at (x, y) m heading (cos, sin) = (c, s)."""
-        model = bot.model
-        ground = self.ground
-        half = 0.5 * model.geometry.axle_length
-        cell = None
-        if ground is None or ground.uniform:
-            under = (0, 0, 0)
-        else:
-            cell = ground.flat_cell(x, y, half, model.caster[1])
-            under = ground.points(x, y, c, s, half, model.caster[1]) if cell is None else \
-                (cell[2], cell[2], cell[2])
-        contact = bot.state.contact
-        if under[0] != contact[0] or under[1] != contact[1] or under[2] != contact[2]:
-            # the load changed: re-evaluate the limits (a command below the knee speed has
-            # a limit that does not depend on the wheel speed: re-sent even if unchanged)
-            bot.tracking = False
-            bot.stale = True
-            surfaces = ground.surfaces if ground is not None else (profiles.DEFAULT_FLOOR,)
-            profiles.set_contacts(self._cid, bot.body, model, bot.state, surfaces, under,
-                                  self.cfg.drivetrain.caster_c_rr)
-        # in a one-surface cell whose surface the contacts have (a link without contact
-        # keeps -1), every pose with the centre in the cell needs no update
-        bot.flat_cell = None if cell is None or tuple(contact) != under else (cell[0], cell[1])
-
-    def _place(self, bot: _Bot, x: float, y: float, yaw: float) -> None:
-        """Put a robot's axle centre at (x, y) m, heading yaw rad, on its own wheels."""
-        model = dataclasses.replace(bot.model, height=bot.state.height)
-        diffbot.place_robot(self._cid, bot.body, model, x, y, yaw)
-        bot.js_at, bot.pose_at, bot.placed, bot.flat_cell = -1, -1, None, None
-
-    def _fail(self, i: int, t: float, reason: str, events: list[Event]) -> bool:
-        bot = self._bots[i]
-        lost = tuple(task.task_id for task in bot.queue)
-        if bot.queue:
-            self._busy -= 1
-        bot.queue.clear()
-        if bot.mode == DRIVE:
-            self._driving -= 1
-        bot.mode = DEAD
-        bot.phase, bot.phases = rec.NONE, []
-        self._send(bot, 0.0, 0.0)
-        diffbot.allow_sleep(self._cid, bot.body, True)
-        where = self._surfaces_under(bot)
-        self.failures_on.append(where)
-        log.info("robot %d failed at %.3f s (%s) on %s, %d tasks lost", i, t, reason, where, len(lost))
-        events.append(Failure(t, i, reason, lost))
-        if reason != "left_arena":
-            self._add_body_obstacle(i)
-        return True
-
-    def _surfaces_under(self, bot: _Bot) -> str:
-        """The surfaces under a robot's wheels and caster, e.g. ``concrete`` or
-        ``concrete+grass`` (the floor's name before the robot first touched ground)."""
-        surfaces = self.ground.surfaces if self.ground is not None else (profiles.DEFAULT_FLOOR,)
-        names = {surfaces[k].name for k in bot.state.contact if 0 <= k < len(surfaces)}
-        return "+".join(sorted(names)) or surfaces[0].name
-
-    def _body_obstacle(self, i: int) -> Obstacle:
-        """Robot ``i``'s body as a box obstacle: its collision-shape box at its true pose."""
-        x, y, yaw = self._pose(i)
-        x0, x1, y0, y1 = body_box(str(self._urdfs[i] if self._urdfs else self.urdf))
-        mx, my = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-        c, s = math.cos(yaw), math.sin(yaw)
-        return Obstacle("box", x + c * mx - s * my, y + s * mx + c * my, x1 - x0, y1 - y0, yaw,
-                        0.3)
-
-    def _base_planner(self) -> PathPlanner:
-        """The episode's planner (an empty arena's, made on first use)."""
-        if self.planner is None:
-            assert self._world is not None
-            inflate = self._radius + ObstaclesConfig().margin
-            self.planner = PathPlanner((), self._world.arena_size, inflate)
-        return self.planner
-
-    def _add_body_obstacle(self, i: int) -> None:
-        """The failed robot ``i``'s body (its collision-shape box, true pose) becomes an
-        obstacle of the planner; driving robots re-plan around it (ORCA knows it already:
-        a failed robot stands)."""
-        self.planner = self._base_planner().with_obstacles((self._body_obstacle(i),))
-        for j, bot in enumerate(self._bots):
-            if bot.mode == DRIVE and bot.queue and bot.phase == rec.NONE:
-                self._replan(bot, self._believed(j))
-
-    def _inject(self, fault: Fault) -> None:
-        """Apply an injected fault to the physics; the detectors find its effect."""
-        bot = self._bots[fault.robot]
-        if bot.mode == DEAD:
-            return
-        assert self._world is not None and self.model is not None
-        cid = self._cid
-        diffbot.allow_sleep(cid, bot.body, False)  # the fault acts on an awake body
-        bot.disturbed = True
-        bot.js_at = bot.pose_at = -1
-        x, y, yaw = self._pose(fault.robot)
-        if fault.kind == "disable":
-            self._send(bot, 0.0, 0.0)
-            bot.disabled = True
-        elif fault.kind == "tip":
-            pos, _ = p.getBasePositionAndOrientation(bot.body, physicsClientId=cid)
-            orn = p.getQuaternionFromEuler((math.pi / 2, 0.0, yaw))
-            p.resetBasePositionAndOrientation(bot.body, (pos[0], pos[1], 0.15), orn,
-                                              physicsClientId=cid)
-            bot.pose_at = -1
-        elif fault.kind == "push_out":
-            out = -(self.cfg.arena_margin + 2.0)
-            self._place(bot, out, y, yaw)
-        log.info("fault %s injected on robot %d at %.3f s", fault.kind, fault.robot, fault.time)
-
     # -- queries ----------------------------------------------------------------------
-    def _pose(self, robot: int) -> tuple[float, float, float]:
-        """The true axle pose (x m, y m, yaw rad) of ``robot`` now, read from PyBullet once
-        per physics step (see :attr:`_Bot.pose_at`)."""
-        bot = self._bots[robot]
-        if bot.pose_at == self.steps:
-            return bot.pose
-        pos, orn = p.getBasePositionAndOrientation(bot.body, self._cid)
-        x, y, yaw, _ = diffbot.axle_pose(pos, orn, bot.model.com_offset)
-        bot.pose, bot.pose_at = (x, y, yaw), self.steps
-        return bot.pose
-
     def pose_list(self) -> list[tuple[float, float, float]]:
         return [self._pose(i) for i in range(len(self._bots))]
 
