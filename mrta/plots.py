@@ -415,7 +415,8 @@ _SWEEP_UNITS = {"payload": "kg", "weak_motor": "N m", "wheel_radius": "m", "low_
 def plot_sweep(doc: dict[str, Any], path: Path) -> Path:
     """Severity sweep (:mod:`mrta.experiment.severity`): calibrated ratio against each
     profile's parameter, one line per floor; "cannot move" drawn as crosses at the top;
-    the target ratio and the value that gives it (default floor) dashed."""
+    the target ratio and the value that gives it (default floor) dashed; grid values
+    beyond the kind's plausible limit (``doc["beyond"]``, ``doc["limits"]``) on a grey band."""
     kinds = list(doc["grid"])
     cols = 4
     rows = math.ceil(len(kinds) / cols)
@@ -431,6 +432,13 @@ def plot_sweep(doc: dict[str, Any], path: Path) -> Path:
             stuck = [x for x, r in zip(xs, rows_) if r["ratio"] is None or math.isinf(r["ratio"])]
             ax.scatter(stuck, [top] * len(stuck), marker="x", s=40, color=colour, zorder=3)
         ax.axhline(doc["target"], color="grey", ls="--", lw=0.8)
+        beyond = doc.get("beyond", {}).get(kind)
+        if beyond:  # grid values the target solver does not use: shaded
+            limit = doc["limits"][kind]
+            end = min(beyond) if min(beyond) < limit else max(beyond)
+            ax.axvspan(limit, end, color="grey", alpha=0.15, lw=0)
+            ax.text(0.5 * (limit + end), 4.4, "beyond the\nplausible limit", ha="center",
+                    fontsize=7, color="dimgrey")
         sev = doc["severity"].get(kind, {}).get("value")
         if sev is not None:
             ax.axvline(sev, color="#2c3e50", ls=":", lw=1)

@@ -152,6 +152,8 @@ def run_sweep(cfg: Config, rough: str = "gravel", target: float = 2.0,
     for floor in (cfg.arena.floor, rough):
         fcfg = severity_config(cfg, floor)
         doc["ratios"][floor] = {k: profile_ratios(fcfg, k, SWEEP_GRID[k]) for k in chosen}
+    doc["beyond"] = {k: [v for v in SWEEP_GRID[k] if beyond_limit(k, v, doc["limits"][k])]
+                     for k in chosen}
     base = severity_config(cfg)
     for k in chosen:
         rows = doc["ratios"][cfg.arena.floor][k]
@@ -173,6 +175,7 @@ def beyond_limit(kind: str, value: float, limit: float) -> bool:
 
 
 def _beyond(doc: dict[str, Any], kind: str, value: float) -> bool:
+    """``value`` of ``kind`` is beyond the limit the sweep ``doc`` records (no limit: no)."""
     limit = doc.get("limits", {}).get(kind)
     return limit is not None and beyond_limit(kind, value, limit)
 
