@@ -48,6 +48,8 @@ METRICS = ("recoveries", "robot_failures", "failures_on_zones", "tasks_lost", "r
 #: who failed and how much the degraded robots did (their exposure): absent from rows of
 #: studies run before they were counted
 EXPOSURE = METRICS[6:]
+#: the mean nominal time of the degraded robots' completed legs, s (NaN: none completed)
+LEG_METRIC = "degraded_leg_nominal_s"
 
 
 @dataclass(frozen=True)
@@ -135,6 +137,10 @@ def summarize(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     naive = {(r["n_poor"], r["run"]): float(r["robot_failures"]) for r in by.get("naive", [])}
     for s, rs in by.items():
         out[s] = {"episodes": len(rs), **{m: _ci([float(r.get(m, math.nan)) for r in rs]) for m in METRICS}}
+        # an episode in which no degraded robot completed a leg has no leg time: left out
+        legs = [float(r.get(LEG_METRIC, math.nan)) for r in rs]
+        out[s][LEG_METRIC] = _ci([v for v in legs if not math.isnan(v)])
+        out[s]["episodes_with_degraded_legs"] = sum(not math.isnan(v) for v in legs)
         if naive and s != "naive":
             mine = {(r["n_poor"], r["run"]): float(r["robot_failures"]) for r in rs}
             keys = sorted(set(mine) & set(naive))
@@ -167,7 +173,9 @@ def report(summary: dict[str, dict[str, Any]]) -> str:
                   "/ episode | tasks completed by degraded robots / episode | degraded robots' busy "
                   "time / episode, s | nominal time of their completed legs, s |", "|---|---|---|---|---|---|"]
         for s, d in summary.items():
+            n, episodes = d.get("episodes_with_degraded_legs", d["episodes"]), d["episodes"]
+            over = "" if n == episodes else f" ({n} of {episodes} episodes: none in the others)"
             lines.append(f"| {s} | {cell(d['degraded_failures'])} | {cell(d['nominal_failures'])} | "
                          f"{cell(d['degraded_tasks'])} | {cell(d['degraded_busy_s'], 0)} | "
-                         f"{cell(d['degraded_leg_nominal_s'], 1)} |")
+                         f"{cell(d[LEG_METRIC], 1)}{over} |")
     return "\n".join(lines)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from mrta.cli import main
@@ -47,6 +49,17 @@ def test_the_exposure_table_splits_failures_by_who_failed() -> None:
     assert any(line.startswith("| no_cooperation | 4.00 [4.00, 4.00] | 0.00") for line in table)
     old = report(summarize([_row("naive", 0, 1, 4), _row("naive", 1, 2, 6)]))
     assert "degraded" not in old
+
+
+def test_an_episode_without_degraded_legs_is_left_out_of_the_leg_time() -> None:
+    """Naive lost every degraded robot before it finished a leg in one episode (the
+    realistic study, 2026-12-25): its leg time is NaN, which made the column's mean NaN."""
+    rows = [{**_row("naive", k, 4, 0), "degraded_failures": 4, "nominal_failures": 0,
+             "degraded_tasks": t, "degraded_busy_s": 5.0, "degraded_leg_nominal_s": leg}
+            for k, (t, leg) in enumerate(((0, math.nan), (2, 20.0), (3, 24.0)))]
+    summary = summarize(rows)["naive"]
+    assert summary["degraded_leg_nominal_s"][0] == 22.0 and summary["episodes_with_degraded_legs"] == 2
+    assert "| 22.0 [" in report(summarize(rows)) and "(2 of 3 episodes: none in the others)" in report(summarize(rows))
 
 
 def test_failure_study_refuses_zero_runs(capsys: pytest.CaptureFixture[str]) -> None:
