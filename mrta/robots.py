@@ -130,15 +130,18 @@ def wheel_radius_min(cfg: Config) -> float:
 
 
 def check_profile_values(cfg: Config, source: str) -> None:
-    """The ``wheel_radius`` values of physical profiles (``profiles.robots`` and, when they
+    """The ``wheel_radius`` values of physical profiles (``profiles.robots`` and, when values
     are drawn from it, ``profiles.ranges.wheel_radius``) are at least
-    :func:`wheel_radius_min`: else a :class:`ConfigError` naming ``source`` and the key."""
+    :func:`wheel_radius_min`: else a :class:`ConfigError` naming ``source`` and the key.
+    With ``profiles.target_ratio`` the drawn values are solved instead (within the bound)."""
     pr = cfg.profiles
     if pr.mode != "physical":
         return
-    fixed = [(f"profiles.robots[{i}].value", r.value) for i, r in enumerate(pr.robots)
-             if r.profile == "wheel_radius" and r.value is not None]
-    drawn = "wheel_radius" in pr.draw and pr.target_ratio is None
+    listed = [r for r in pr.robots if r.profile == "wheel_radius"]
+    fixed = [(f"profiles.robots[{pr.robots.index(r)}].value", r.value) for r in listed
+             if r.value is not None]
+    drawn = pr.target_ratio is None and (
+        "wheel_radius" in pr.draw or any(r.value is None for r in listed))
     if not fixed and not drawn:
         return
     try:

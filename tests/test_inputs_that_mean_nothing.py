@@ -201,6 +201,8 @@ def test_a_drift_study_that_scores_nan_does_not_exit_0(tmp_path: Path, capsys: p
 @pytest.mark.parametrize("profiles, key", [
     ({"ranges": {"wheel_radius": [0.02, 0.04]}}, "profiles.ranges.wheel_radius"),
     ({"robots": [{"robot": 1, "profile": "wheel_radius", "value": 0.014}]}, "profiles.robots[0].value"),
+    ({"draw": ["payload"], "ranges": {"wheel_radius": [0.02, 0.04]},
+      "robots": [{"robot": 1, "profile": "wheel_radius"}]}, "profiles.ranges.wheel_radius"),
 ])
 def test_a_wheel_a_fraction_of_the_urdfs_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                    profiles: dict, key: str) -> None:

@@ -153,8 +153,9 @@ class RobotProfile:
     """One robot's physical degradation: a documented parameter of its body or motors.
 
     ``value`` (its unit depends on ``profile``): payload = extra mass on the chassis, kg;
-    weak_motor = wheel torque limit, N m; wheel_radius = the true wheel radius, m (the
-    controller keeps the believed URDF radius); low_traction = tyre friction coefficient;
+    weak_motor = wheel torque limit, N m; wheel_radius = the true wheel radius, m, at least
+    ``WHEEL_RADIUS_MIN_SHARE`` (0.6) x the URDF's (the controller keeps the believed URDF
+    radius); low_traction = tyre friction coefficient;
     battery = battery capacity, A s (DC motors on a linear battery); tyre = the tyres'
     rolling-resistance coefficient on the default floor (worn or under-inflated; scales
     every surface's c_rr); aged_battery = state of health, the remaining capacity fraction
@@ -179,7 +180,8 @@ class ProfileRanges:
 
     payload: list[float] = _f([5.0, 7.0], lo=0.0, lo_open=True, doc="kg on the chassis")
     weak_motor: list[float] = _f([0.035, 0.05], lo=0.0, lo_open=True, doc="wheel torque limit, N m")
-    wheel_radius: list[float] = _f([0.032, 0.04], lo=0.0, lo_open=True, doc="true wheel radius, m")
+    wheel_radius: list[float] = _f([0.032, 0.04], lo=0.0, lo_open=True,
+                                   doc="true wheel radius, m (at least 0.6 x the URDF's)")
     low_traction: list[float] = _f([0.09, 0.12], lo=0.0, lo_open=True, doc="tyre friction coefficient")
     battery: list[float] = _f([300.0, 800.0], lo=0.0, lo_open=True, doc="battery capacity, A s")
     tyre: list[float] = _f([0.05, 0.08], lo=0.0, lo_open=True, doc="tyre c_rr on the default floor")
