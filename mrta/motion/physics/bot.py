@@ -1,5 +1,5 @@
 """The per-robot state of the physics backend: mode, leg, recovery, drive and read caches
-(pure: no PyBullet; the body is a PyBullet id the backend reads and commands)."""
+(no PyBullet calls here: the body is a PyBullet id the backend reads and commands)."""
 
 from __future__ import annotations
 
